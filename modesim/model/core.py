@@ -1,0 +1,238 @@
+"""Immutable model objects: the component graph built from a layout.
+
+A :class:`Model` is what every later stage (beam trace, modal solver, detectors,
+sweeps) consumes. It is built once from the syntax tree by
+:func:`modesim.model.build.build_model` and never mutated: a sweep point is a new
+model made by :meth:`Model.with_overrides`, which re-evaluates every parameter
+expression that depends on the overridden values.
+
+Topology follows FINESSE 3: every component has ports ``p1``, ``p2``, ...; every
+port has an input node ``<comp>.<port>.i`` (light travelling *into* the
+component) and an output node ``<comp>.<port>.o`` (light leaving it). A space
+joins two ports: the output node of each feeds the input node of the other.
+
+Units are SI throughout (m, W, Hz, rad) except where FINESSE 3 uses degrees
+(mirror/beamsplitter tuning ``phi``, beamsplitter ``alpha``, laser and modulator
+``phase``, demodulation phases), which are kept in degrees in ``params`` exactly
+as written in the layout.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from modesim.errors import SourcePos
+
+#: Parameter values after evaluation: numbers, strings (enums such as mod_type),
+#: node names, or tuples of these.
+Value = Any
+
+
+def frozen_map(d: Mapping | None = None) -> Mapping:
+    """A read-only mapping (kept in insertion order)."""
+    return MappingProxyType(dict(d or {}))
+
+
+def node_name(component: str, port: str, direction: str) -> str:
+    """Full node name, e.g. ``node_name('m1', 'p1', 'i') == 'm1.p1.i'``."""
+    return f"{component}.{port}.{direction}"
+
+
+@dataclass(frozen=True)
+class Component:
+    """An optical component (laser, mirror, space, lens, ...).
+
+    ``kind`` is the canonical element name (``'mirror'``, not ``'m'``).
+    ``params`` maps parameter name -> evaluated value, with every parameter of
+    the element's declaration present (defaults filled in). Mirrors and
+    beamsplitters carry ``Rcx`` and ``Rcy`` (m, ``inf`` = flat) as resolved from
+    ``Rc``; R, T, L are completed so that R + T + L = 1.
+    """
+
+    name: str
+    kind: str
+    ports: tuple[str, ...]
+    params: Mapping[str, Value]
+    pos: SourcePos | None = None
+
+    def node(self, port: str, direction: str) -> str:
+        return node_name(self.name, port, direction)
+
+
+@dataclass(frozen=True)
+class Link:
+    """A space joining ``a`` = (component, port) and ``b`` = (component, port).
+
+    ``space`` names the space component (kind 'space', params L, nr) that
+    carries the propagation. Light leaving ``a`` arrives at ``b`` and vice versa.
+    """
+
+    space: str
+    a: tuple[str, str]
+    b: tuple[str, str]
+
+
+@dataclass(frozen=True)
+class Detector:
+    """A detector declaration: ``kind`` canonical (pd, pd1, pd2, ad, fd, bp,
+    gouy, mmd, cp, qpd, bpd); ``node`` a full node name where it has one;
+    ``params`` evaluated (frequencies in Hz, phases in degrees, ``None`` for an
+    omitted optional parameter such as a demodulation phase)."""
+
+    name: str
+    kind: str
+    node: str | None
+    params: Mapping[str, Value]
+    pos: SourcePos | None = None
+
+
+@dataclass(frozen=True)
+class GaussSource:
+    """A ``gauss`` command: a beam set at ``node``.
+
+    ``qx`` and ``qy`` are the complex beam parameters q = z + i zR (m) in the
+    medium at the node, z the distance *from* the waist (z < 0: converging,
+    waist ahead), as computed from whichever of w0/z, zr/z, w/Rc, q (and x/y
+    variants) the layout gave.
+    """
+
+    name: str
+    node: str
+    qx: complex
+    qy: complex
+    priority: float = 0.0
+    pos: SourcePos | None = None
+
+
+@dataclass(frozen=True)
+class CavitySource:
+    """A ``cavity`` command: the round trip starting at ``source`` (an output
+    node, e.g. ``'ITM.p2.o'``) and returning to it, passing ``via`` (a node or
+    None to take the unique closed path)."""
+
+    name: str
+    source: str
+    via: str | None = None
+    priority: float = 0.0
+    pos: SourcePos | None = None
+
+
+@dataclass(frozen=True)
+class ModeSelection:
+    """The ``modes(...)`` command.
+
+    ``kind`` is one of 'off' (HG00 only, plane wave), 'maxtem', 'even', 'odd',
+    'x', 'y', 'list'. ``maxtem`` is the order bound for the first five;
+    ``explicit`` lists (n, m) for 'list'; ``include`` / ``remove`` are
+    additional (n, m) pairs or order strings, as in FINESSE 3.
+    """
+
+    kind: str = "off"
+    maxtem: int = 0
+    explicit: tuple[tuple[int, int], ...] = ()
+    include: tuple[tuple[int, int], ...] = ()
+    remove: tuple[tuple[int, int], ...] = ()
+
+
+@dataclass(frozen=True)
+class TemSpec:
+    """``tem(laser, n, m, factor, phase)``: relative power ``factor`` and
+    ``phase`` (degrees) of mode (n, m) in the laser's output. Modes not listed
+    get factor 0, except HG00 which defaults to 1 unless given."""
+
+    laser: str
+    n: int
+    m: int
+    factor: float
+    phase: float = 0.0
+
+
+@dataclass(frozen=True)
+class SweepAxis:
+    """One axis of ``xaxis``/``x2axis``/``x3axis``.
+
+    ``target`` is ``'elem.param'`` or a var name; ``scale`` 'lin' or 'log';
+    ``steps`` intervals (steps + 1 points); ``relative`` adds the values to the
+    parameter's nominal value (lin) or multiplies it (log).
+    """
+
+    target: str
+    scale: str
+    start: float
+    stop: float
+    steps: int
+    relative: bool = False
+    pos: SourcePos | None = None
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """The analysis the layout asks for: 'noxaxis' (default) or a sweep with
+    1-3 axes."""
+
+    kind: str = "noxaxis"
+    axes: tuple[SweepAxis, ...] = ()
+
+
+@dataclass(frozen=True)
+class Model:
+    """A built, validated, fully evaluated layout.
+
+    ``components`` includes spaces, in declaration order. ``links`` lists the
+    spaces' connections. ``gauss`` and ``cavities`` are the trace sources.
+    ``symmetric_trace`` is FINESSE 3's default (a port's input and output nodes
+    carry q and -q*); ``False`` traces forward and backward beams independently
+    (``trace_config(symmetric=false)``).
+    """
+
+    components: Mapping[str, Component]
+    links: tuple[Link, ...]
+    detectors: Mapping[str, Detector] = field(default_factory=frozen_map)
+    gauss: Mapping[str, GaussSource] = field(default_factory=frozen_map)
+    cavities: Mapping[str, CavitySource] = field(default_factory=frozen_map)
+    variables: Mapping[str, Value] = field(default_factory=frozen_map)
+    lambda0: float = 1064e-9
+    modes: ModeSelection = ModeSelection()
+    tem: tuple[TemSpec, ...] = ()
+    analysis: Analysis = Analysis()
+    symmetric_trace: bool = True
+    source_text: str = ""
+    source_file: str = "<string>"
+    #: Opaque handle used by :meth:`with_overrides` to re-evaluate expressions.
+    program: Any = field(default=None, repr=False, compare=False)
+
+    # ----------------------------------------------------------------- graph
+    def nodes(self) -> tuple[str, ...]:
+        """Every optical node name, component by component, port by port."""
+        out = []
+        for comp in self.components.values():
+            if comp.kind == "space":
+                continue
+            for p in comp.ports:
+                out.append(node_name(comp.name, p, "i"))
+                out.append(node_name(comp.name, p, "o"))
+        return tuple(out)
+
+    def link_of(self, component: str, port: str) -> tuple[Link, tuple[str, str]] | None:
+        """The link attached to (component, port) and the port at its far end."""
+        for link in self.links:
+            if link.a == (component, port):
+                return link, link.b
+            if link.b == (component, port):
+                return link, link.a
+        return None
+
+    def with_overrides(self, overrides: Mapping[str, Value]) -> Model:
+        """A new model with parameters overridden (``{'ITM.Rc': 2.0, 'myvar':
+        3}``) and every dependent expression re-evaluated.
+
+        Raises ModesimError for an unknown target or an invalid value.
+        """
+        if not overrides:
+            return self
+        from modesim.model.build import apply_overrides
+
+        return apply_overrides(self, overrides)

@@ -6,6 +6,8 @@ The cavity (flat ITM, curved ETM) defines the basis inside; the input beam comes
 cavity's HG modes.
 """
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -52,7 +54,7 @@ def test_hg00_power_coupling_equals_exact_overlap(scale, dz):
     # The gauss sits at the laser, 0.2 m before the ITM.
     qin_at_itm = q_of(w0, -dz)  # beam parameter at the ITM: waist at distance dz after it
     text = layout(w0, -dz - 0.2)
-    modes, a = amplitudes(text, 4)
+    _modes, a = amplitudes(text, 4)
     q_cav = 1j * ZR_CAV
     exact = abs(2j * np.sqrt(qin_at_itm.imag * q_cav.imag) / (qin_at_itm - q_cav.conjugate())) ** 2
     assert abs(a[0]) ** 2 / 3.0 == pytest.approx(exact, rel=1e-12)
@@ -102,6 +104,6 @@ def test_higher_order_content_converges_with_maxtem():
     for n in (0, 2, 4, 8, 12, 20):
         _, a = amplitudes(text, n)
         missing.append(1 - np.sum(abs(a) ** 2) / 3.0)
-    assert all(m2 < m1 for m1, m2 in zip(missing, missing[1:], strict=False))
+    assert all(m2 < m1 for m1, m2 in itertools.pairwise(missing))
     assert missing[-1] < 1e-9
     assert missing[0] > 1e-3

@@ -1,7 +1,8 @@
 """Pound-Drever-Hall signal of a locked cavity against its closed form.
 
 A phase modulator (index beta, frequency fm, order 1) a distance L_in before the cavity
-gives a_in(k) = sqrt(P) J_k(beta) e^{i k pi/2} e^{-2 pi i k fm L_in / c}, k = -1, 0, 1. The cavity reflects each with
+gives a_in(k) = sqrt(P) J_k(beta) e^{i k pi/2} e^{-2 pi i k fm L_in / c}, k = -1, 0, 1.
+The cavity reflects each with
 
     F_k = r1 - t1^2 r2 e^{2 i psi_k} / (1 - r1 r2 e^{2 i psi_k}),
     psi_k = phi (1 + k fm / f0) - 2 pi k fm L / c,

@@ -57,8 +57,11 @@ def d_reflection(phi_deg, k):
 
 
 def a_in(k):
-    return np.sqrt(P) * jv(k, BETA) * np.exp(1j * k * np.pi / 2) * np.exp(
-        -2j * np.pi * k * FM * L_IN / C
+    return (
+        np.sqrt(P)
+        * jv(k, BETA)
+        * np.exp(1j * k * np.pi / 2)
+        * np.exp(-2j * np.pi * k * FM * L_IN / C)
     )
 
 
@@ -70,9 +73,12 @@ def closed_form_signal(phi):
 def closed_form_slope(phi):
     a = {k: a_in(k) * reflection(phi, k) for k in (-1, 0, 1)}
     da = {k: a_in(k) * d_reflection(phi, k) for k in (-1, 0, 1)}
-    return np.conj(da[0]) * a[1] + np.conj(a[0]) * da[1] + np.conj(da[-1]) * a[0] + np.conj(
-        a[-1]
-    ) * da[0]
+    return (
+        np.conj(da[0]) * a[1]
+        + np.conj(a[0]) * da[1]
+        + np.conj(da[-1]) * a[0]
+        + np.conj(a[-1]) * da[0]
+    )
 
 
 @pytest.mark.parametrize("phi", [0.0, 1e-3, -0.02, 0.5, 10.0])

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from modesim.modal.couplings import coupling_is_identity, k_2d
+from modesim.modal.couplings import k_1d
 from modesim.model.core import Component
 from modesim.trace.network import Edge, split_node
 from modesim.trace.tracer import BeamTrace
@@ -43,20 +43,48 @@ BASIS_RTOL = 1e-12
 
 
 @dataclass(frozen=True)
+class SeparableCoupling:
+    """A coupling matrix K[i, j] = Kx[n_i, n_j] Ky[m_i, m_j] kept as its two 1-D factors.
+
+    Applying it costs O(N^1.5) instead of O(N^2): the amplitudes are laid on the (n, m)
+    grid (zero outside the mode set) and transformed as Kx A Ky^T, which restricted to the
+    mode set is exactly the truncated 2-D matrix times the vector.
+    """
+
+    kx: np.ndarray
+    ky: np.ndarray
+    n: np.ndarray
+    m: np.ndarray
+
+    def apply(self, a: np.ndarray) -> np.ndarray:
+        grid = np.zeros((self.kx.shape[1], self.ky.shape[1]), dtype=complex)
+        grid[self.n, self.m] = a
+        return (self.kx @ grid @ self.ky.T)[self.n, self.m]
+
+    def matrix(self) -> np.ndarray:
+        """The (N, N) matrix (for the sparse solve of blocks with a coupling inside)."""
+        return self.kx[np.ix_(self.n, self.n)] * self.ky[np.ix_(self.m, self.m)]
+
+
+@dataclass(frozen=True)
 class EdgeOperator:
     """s(f) * D @ (d * a): ``scalar`` (F,) complex over frequencies, ``diag`` (N,) or
-    None, ``dense`` (N, N) or None. For a modulator edge ``scalar`` is all ones and the
-    sideband factors live in the frequency plan."""
+    None, ``dense`` a :class:`SeparableCoupling` or None. For a modulator edge
+    ``scalar`` is all ones and the sideband factors live in the frequency plan."""
 
     scalar: np.ndarray
     diag: np.ndarray | None
-    dense: np.ndarray | None
+    dense: SeparableCoupling | None
 
-    def apply(self, f_index: int, a: np.ndarray) -> np.ndarray:
+    def base(self, a: np.ndarray) -> np.ndarray:
+        """D @ (d * a): the frequency-independent part."""
         v = a if self.diag is None else self.diag * a
         if self.dense is not None:
-            v = self.dense @ v
-        return self.scalar[f_index] * v
+            v = self.dense.apply(v)
+        return v
+
+    def apply(self, f_index: int, a: np.ndarray) -> np.ndarray:
+        return self.scalar[f_index] * self.base(a)
 
 
 def _tilts(comp: Component, edge: Edge, nr_sides: tuple[float, float]) -> tuple[float, float]:
@@ -148,18 +176,26 @@ def edge_operator(
         gamma_x, gamma_y = _tilts(comp, edge, nr_sides)
         qx1, qy1 = trace.propagate(edge)
         qx2, qy2 = trace.qx[edge.target], trace.qy[edge.target]
-        if not (
-            coupling_is_identity(qx1, qx2, gamma_x) and coupling_is_identity(qy1, qy2, gamma_y)
-        ) and not (
-            gamma_x == 0.0
-            and gamma_y == 0.0
-            and abs(qx1 - qx2) <= BASIS_RTOL * abs(qx2)
-            and abs(qy1 - qy2) <= BASIS_RTOL * abs(qy2)
-        ):
-            dense = k_2d(modes, qx1, qx2, qy1, qy2, lambda0, edge.nr_target, gamma_x, gamma_y)
-    if edge.kind == "reflection":
-        if dense is not None:
-            dense = parity[:, None] * dense
-        else:
-            diag = parity.astype(complex) if diag is None else diag * parity
+        same_x = gamma_x == 0.0 and abs(qx1 - qx2) <= BASIS_RTOL * abs(qx2)
+        same_y = gamma_y == 0.0 and abs(qy1 - qy2) <= BASIS_RTOL * abs(qy2)
+        if not (same_x and same_y):
+            n, m = modes[:, 0], modes[:, 1]
+            nx, ny = int(n.max()), int(m.max())
+            nr = edge.nr_target
+            kx = (
+                np.eye(nx + 1, dtype=complex)
+                if same_x
+                else k_1d(nx, qx1, qx2, lambda0, nr, gamma_x)
+            )
+            ky = (
+                np.eye(ny + 1, dtype=complex)
+                if same_y
+                else k_1d(ny, qy1, qy2, lambda0, nr, gamma_y)
+            )
+            if edge.kind == "reflection":
+                # The x-parity flip (-1)^n of the output mode, folded into Kx's rows.
+                kx = np.where(np.arange(nx + 1) % 2 == 1, -1.0, 1.0)[:, None] * kx
+            dense = SeparableCoupling(kx, ky, n, m)
+    if edge.kind == "reflection" and dense is None:
+        diag = parity.astype(complex) if diag is None else diag * parity
     return EdgeOperator(scalar, diag, dense)

@@ -236,13 +236,21 @@ def solve(
     src_of = {s: source_vectors[name] for s, name in structure.sources}
     edges = structure.edges
 
+    # D (d a) of one edge and source state is shared by every state-edge leaving that
+    # source through that edge (e.g. a modulator's sidebands): compute it once.
+    base_cache: dict[tuple[int, int], np.ndarray] = {}
+
     def contribution(k: int, a_src: np.ndarray) -> np.ndarray:
         se = edges[k]
         op = operators[se.edge]
-        v = op.apply(se.f_src, a_src)
+        key = (se.edge, se.src)
+        v = base_cache.get(key)
+        if v is None:
+            v = base_cache[key] = op.base(a_src)
+        c = op.scalar[se.f_src]
         if se.link >= 0:
-            v = modulator_factors[se.link] * v
-        return v
+            c = c * modulator_factors[se.link]
+        return c * v
 
     for block in structure.blocks:
         states = block.states
@@ -302,7 +310,9 @@ def _solve_block(block, local, rhs, edges, operators, modulator_factors, n_modes
             cols.append(j * n_modes + eye)
             vals.append(-c * d)
         else:
-            m = op.dense if op.diag is None else op.dense * op.diag[None, :]
+            m = op.dense.matrix()
+            if op.diag is not None:
+                m = m * op.diag[None, :]
             rr, cc = np.nonzero(m)
             rows.append(i * n_modes + rr)
             cols.append(j * n_modes + cc)

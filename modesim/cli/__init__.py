@@ -20,7 +20,7 @@ def main() -> None:
 
 
 # Subcommand modules register their commands on ``main`` when imported.
-for _mod in ("inspect", "runs"):
+for _mod in ("inspect", "runs", "regress"):
     try:
         importlib.import_module(f"modesim.cli.{_mod}")
     except ModuleNotFoundError as exc:  # a family not yet present in this tree

@@ -119,7 +119,9 @@ class DetectorSet:
                 from modesim.detectors import beam_properties
 
                 units, dtype = beam_properties.output_units(det)
-                yield dict(name=det.name, units=units, dtype=dtype, **base)
+                is_abcd = det.kind == "cp" and str(det.params.get("prop", "")).lower() == "abcd"
+                shape = (2, 2) if is_abcd else ()
+                yield dict(name=det.name, units=units, dtype=dtype, shape=shape, **base)
             else:  # pragma: no cover - the registry admits no other kind
                 raise ModesimError.at(f"detector kind '{det.kind}' is not supported", det.pos)
 

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from modesim.modal.couplings import k_1d
+from modesim.modal.couplings import apply_separable, k_1d
 from modesim.model.core import Component
 from modesim.trace.network import Edge, split_node
 from modesim.trace.tracer import BeamTrace
@@ -53,17 +53,15 @@ class SeparableCoupling:
 
     kx: np.ndarray
     ky: np.ndarray
-    n: np.ndarray
-    m: np.ndarray
+    modes: np.ndarray
 
     def apply(self, a: np.ndarray) -> np.ndarray:
-        grid = np.zeros((self.kx.shape[1], self.ky.shape[1]), dtype=complex)
-        grid[self.n, self.m] = a
-        return (self.kx @ grid @ self.ky.T)[self.n, self.m]
+        return apply_separable(self.modes, self.kx, self.ky, a)
 
     def matrix(self) -> np.ndarray:
         """The (N, N) matrix (for the sparse solve of blocks with a coupling inside)."""
-        return self.kx[np.ix_(self.n, self.n)] * self.ky[np.ix_(self.m, self.m)]
+        n, m = self.modes[:, 0], self.modes[:, 1]
+        return self.kx[np.ix_(n, n)] * self.ky[np.ix_(m, m)]
 
 
 @dataclass(frozen=True)
@@ -195,7 +193,7 @@ def edge_operator(
             if edge.kind == "reflection":
                 # The x-parity flip (-1)^n of the output mode, folded into Kx's rows.
                 kx = np.where(np.arange(nx + 1) % 2 == 1, -1.0, 1.0)[:, None] * kx
-            dense = SeparableCoupling(kx, ky, n, m)
+            dense = SeparableCoupling(kx, ky, modes)
     if edge.kind == "reflection" and dense is None:
         diag = parity.astype(complex) if diag is None else diag * parity
     return EdgeOperator(scalar, diag, dense)

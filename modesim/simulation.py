@@ -74,6 +74,15 @@ class Simulation:
         self.modes = make_modes(selection) if self.modal else np.array([[0, 0]])
         self.parity = np.where(self.modes[:, 0] % 2 == 1, -1.0, 1.0)
         self._structures: dict[tuple, Structure] = {}
+        # Caches of what does not change between sweep points (see the methods).
+        self._trace_cache: tuple[tuple, BeamTrace] | None = None
+        self._op_cache: dict[tuple, tuple[int, EdgeOperator]] = {}
+        self._serial = 0
+        self._fields_cache: tuple[tuple, Fields] | None = None
+        self._factor_cache: dict[tuple, Any] = {}
+        #: How often each stage actually ran (traces, operators, solves, block
+        #: factorisations): what the caches saved is visible here.
+        self.stats: dict[str, int] = {"traces": 0, "operators": 0, "solves": 0, "factorisations": 0}
         self.detectors = det_outputs.DetectorSet(model, self.modes)
         self.outputs: tuple[OutputSpec, ...] = tuple(
             OutputSpec(**spec) for spec in self.detectors.specs()
@@ -81,11 +90,81 @@ class Simulation:
         self.trace_nodes: tuple[str, ...] = self.detectors.nodes()
 
     # ----------------------------------------------------------------- per point
+    def _trace(self, model: Model, network: OpticalNetwork) -> BeamTrace:
+        """The beam trace, reused while nothing it depends on changes: the ABCD matrices
+        and indices of every edge, the gauss beams, the cavities and, for the cavity
+        properties, the mirrors' R, T, L."""
+        key = (
+            tuple(
+                (
+                    e.source,
+                    e.target,
+                    e.abcd_x.tobytes(),
+                    e.abcd_y.tobytes(),
+                    e.nr_source,
+                    e.nr_target,
+                    e.length,
+                )
+                for e in network.edges
+            ),
+            tuple((g.name, g.node, g.qx, g.qy, g.priority) for g in model.gauss.values()),
+            tuple((c.name, c.source, c.via, c.priority) for c in model.cavities.values()),
+            tuple(
+                (c.name, c.params.get("R"), c.params.get("T"), c.params.get("L"))
+                for c in model.components.values()
+                if c.kind in ("mirror", "beamsplitter")
+            ),
+            model.symmetric_trace,
+            model.lambda0,
+        )
+        if self._trace_cache is not None and self._trace_cache[0] == key:
+            return self._trace_cache[1]
+        trace = trace_beam(model, network)
+        self.stats["traces"] += 1
+        self._trace_cache = (key, trace)
+        return trace
+
+    def _operator(self, index, edge, model, trace, offsets) -> tuple[int, EdgeOperator]:
+        """The operator of one edge with a serial number, reused while its inputs (the
+        owner's parameters, the beams at both ends, the frequencies) are unchanged."""
+        comp = model.components[edge.owner]
+        beams = None
+        if trace is not None:
+            beams = (
+                trace.qx[edge.source],
+                trace.qy[edge.source],
+                trace.qx[edge.target],
+                trace.qy[edge.target],
+            )
+        key = (
+            index,
+            edge.source,
+            edge.target,
+            edge.abcd_x.tobytes(),
+            edge.abcd_y.tobytes(),
+            tuple((k, repr(v)) for k, v in comp.params.items()),
+            beams,
+            offsets.tobytes(),
+            model.lambda0,
+        )
+        hit = self._op_cache.get(key)
+        if hit is None:
+            if len(self._op_cache) > 20000:
+                self._op_cache.clear()
+            op = edge_operator(edge, comp, trace, self.modes, offsets, model.lambda0, self.parity)
+            self._serial += 1
+            self.stats["operators"] += 1
+            hit = self._op_cache[key] = (self._serial, op)
+        return hit
+
     def state(self, overrides: Mapping[str, Any] | None = None) -> PointState:
         """Solve the fields at one point (overrides: target -> value)."""
         model = self.model.with_overrides(dict(overrides or {}))
+        network = build_network(model)
         needs_trace = self.modal or self.detectors.needs_trace
-        trace = trace_beam(model) if needs_trace and (model.gauss or model.cavities) else None
+        trace = (
+            self._trace(model, network) if needs_trace and (model.gauss or model.cavities) else None
+        )
         if self.modal and trace is None:
             raise ModesimError.at(
                 "higher-order modes need a beam: the layout has modes(...) but no gauss or "
@@ -93,7 +172,8 @@ class Simulation:
                 None,
                 "add `gauss NAME NODE w0=... z=...` or a `cavity`",
             )
-        network = trace.network if trace is not None else build_network(model)
+        if trace is not None:
+            network = trace.network
         plan = plan_frequencies(model)
         modal_trace = trace if self.modal else None
 
@@ -104,8 +184,8 @@ class Simulation:
         )
         structure = self._structures.get(key)
         lasers = {c.name: f"{c.name}.p1.o" for c in model.components.values() if c.kind == "laser"}
-        is_mod = [model.components[e.owner].kind == "modulator" for e in network.edges]
         if structure is None:
+            is_mod = [model.components[e.owner].kind == "modulator" for e in network.edges]
             structure = build_structure(
                 network.nodes,
                 network.edges,
@@ -116,18 +196,12 @@ class Simulation:
             )
             self._structures[key] = structure
 
-        ops: list[EdgeOperator] = [
-            edge_operator(
-                e,
-                model.components[e.owner],
-                modal_trace,
-                self.modes,
-                plan.offsets,
-                model.lambda0,
-                self.parity,
-            )
-            for e in network.edges
+        numbered = [
+            self._operator(i, e, model, modal_trace, plan.offsets)
+            for i, e in enumerate(network.edges)
         ]
+        serials = tuple(n for n, _ in numbered)
+        ops: list[EdgeOperator] = [op for _, op in numbered]
         mod_coeffs = {
             name: modulator_coefficients(model.components[name])
             for name in {link.name for link in plan.links}
@@ -151,7 +225,24 @@ class Simulation:
                 tem.get(name, {}),
                 gouy,
             )
-        fields = solve(structure, ops, factors, sources, len(self.modes))
+        # A point whose optics equal the previous one's (e.g. only a demodulation phase
+        # changed) reuses the fields: detectors are post-processing.
+        fkey = (
+            id(structure),
+            serials,
+            tuple(factors.values()),
+            tuple((n, v.tobytes()) for n, v in sources.items()),
+        )
+        if self._fields_cache is not None and self._fields_cache[0] == fkey:
+            fields = self._fields_cache[1]
+        else:
+            n_factors = len(self._factor_cache)
+            fields = solve(
+                structure, ops, factors, sources, len(self.modes), serials, self._factor_cache
+            )
+            self.stats["solves"] += 1
+            self.stats["factorisations"] += max(0, len(self._factor_cache) - n_factors)
+            self._fields_cache = (fkey, fields)
         return PointState(model, trace, network, plan.offsets, self.modes, fields)
 
     def evaluate(self, overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:

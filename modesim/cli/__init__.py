@@ -7,10 +7,18 @@ Each family of subcommands lives in its own module and registers itself on
 from __future__ import annotations
 
 import importlib
+import os
 
 import click
 
 from modesim import __version__
+
+# modesim's matrices are small (hundreds of modes) and sweeps parallelise over
+# processes (--workers): BLAS threads only contend with each other there. Set before
+# numpy is first imported (neither click nor modesim/__init__ imports it); a user's
+# explicit setting wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})

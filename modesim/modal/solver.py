@@ -224,12 +224,17 @@ def solve(
     modulator_factors: Mapping[int, complex],
     source_vectors: Mapping[str, np.ndarray],
     n_modes: int,
+    serials: Sequence[int] | None = None,
+    factor_cache: dict | None = None,
 ) -> Fields:
     """Solve the network equations block by block (see module docstring).
 
     ``operators[e]`` is the operator of network edge e; ``modulator_factors[link]`` the
     sideband factor of each modulator link; ``source_vectors[laser]`` the (N,) amplitudes
-    the laser emits at its output node.
+    the laser emits at its output node. With ``serials`` (a number identifying each
+    operator's values) and a ``factor_cache`` dict, the factorisation of a block whose
+    internal operators are unchanged since an earlier call is reused: a sweep of a
+    parameter outside a cavity does not re-factor the cavity.
     """
     row = structure.row
     values = np.zeros((len(structure.reachable), n_modes), dtype=complex)
@@ -266,7 +271,22 @@ def solve(
             for s, i in local.items():
                 values[row[s]] = rhs[i]
             continue
-        x = _solve_block(block, local, rhs, edges, operators, modulator_factors, n_modes)
+        solver = None
+        key = None
+        if serials is not None and factor_cache is not None:
+            key = (
+                block.states,
+                tuple(serials[edges[k].edge] for k in block.inner),
+                tuple(modulator_factors[edges[k].link] for k in block.inner if edges[k].link >= 0),
+            )
+            solver = factor_cache.get(key)
+        if solver is None:
+            solver = _factor_block(block, local, edges, operators, modulator_factors, n_modes)
+            if key is not None:
+                if len(factor_cache) > 1000:
+                    factor_cache.clear()
+                factor_cache[key] = solver
+        x = solver(rhs)
         for s, i in local.items():
             values[row[s]] = x[i]
     return Fields(structure, values, n_modes)
@@ -279,12 +299,13 @@ def _edge_scalar(se: StateEdge, op: EdgeOperator, modulator_factors) -> complex:
     return c
 
 
-def _solve_block(block, local, rhs, edges, operators, modulator_factors, n_modes):
-    """Solve (I - B) x = rhs inside one SCC; B its internal edges."""
+def _factor_block(block, local, edges, operators, modulator_factors, n_modes):
+    """Factorise (I - B) of one SCC (B its internal edges); returns rhs (n, N) -> x."""
     n = len(local)
     dense_inside = any(operators[edges[k].edge].dense is not None for k in block.inner)
     if not dense_inside:
-        # Mode-diagonal: one n x n system per mode, batched over modes.
+        # Mode-diagonal: one n x n system per mode, batched over modes. The inverses are
+        # kept (n is a handful of nodes) so a repeated block costs one batched product.
         mat = np.zeros((n_modes, n, n), dtype=complex)
         idx = np.arange(n)
         mat[:, idx, idx] = 1.0
@@ -294,8 +315,12 @@ def _solve_block(block, local, rhs, edges, operators, modulator_factors, n_modes
             c = _edge_scalar(se, op, modulator_factors)
             d = np.ones(n_modes) if op.diag is None else op.diag
             mat[:, local[se.dst], local[se.src]] -= c * d
-        x = np.linalg.solve(mat, rhs.T[:, :, None])[:, :, 0]
-        return x.T
+        inv = np.linalg.inv(mat)
+
+        def solve_diagonal(rhs: np.ndarray) -> np.ndarray:
+            return np.einsum("mij,jm->im", inv, rhs)
+
+        return solve_diagonal
     # General: sparse LU over (state, mode).
     rows, cols, vals = [np.arange(n * n_modes)], [np.arange(n * n_modes)], [np.ones(n * n_modes)]
     eye = np.arange(n_modes)
@@ -321,8 +346,12 @@ def _solve_block(block, local, rhs, edges, operators, modulator_factors, n_modes
         (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
         shape=(n * n_modes, n * n_modes),
     )
-    x = splu(a).solve(rhs.reshape(-1))
-    return x.reshape(n, n_modes)
+    lu = splu(a)
+
+    def solve_sparse(rhs: np.ndarray) -> np.ndarray:
+        return lu.solve(rhs.reshape(-1)).reshape(n, n_modes)
+
+    return solve_sparse
 
 
 def laser_vector(

@@ -63,7 +63,7 @@ the Gouy phases (``reverse_gouy``: factor exp(i((n2 + 1/2) psi(q2) - (n1 + 1/2) 
 psi = atan2(Re q, Im q)), which gives exactly the overlap of the Gouy-phase-free modes used
 here: FINESSE's K = ours (4e-15 at maxtem 20; at maxtem 30-40 FINESSE's own factorial sums
 drift, to 1e-8 for large tilts, while ours stay at 1e-14 of 60-digit values; see
-tests/finesse/test_couplings_vs_finesse.py), with gamma the same angle and sign (FINESSE's
+tests/vs_finesse/test_couplings_vs_finesse.py), with gamma the same angle and sign (FINESSE's
 ``beta_factor * beta``: 2 xbeta and -2 ybeta on reflection at a mirror's port 1, 2 xbeta and
 +2 ybeta at port 2, checked on a simulation's K11/K22). Two optional FINESSE steps are not part
 of :func:`k_2d` and are provided by :func:`to_finesse_convention`: ``phase_config(zero_k00=

@@ -1,6 +1,6 @@
 """The modal solver against FINESSE 3 (issue 3; issue 4's pdtype=xsplit/ysplit).
 
-Each test runs the same KatScript layout (tests/finesse/layouts/) in FINESSE 3 and in
+Each test runs the same KatScript layout (tests/vs_finesse/layouts/) in FINESSE 3 and in
 modesim and compares every pd, pd1, pd2, ad and fd output by detector name to 1e-9
 relative, with an absolute floor of 1e-9 times the field scale (see
 conftest.absolute_floor), at maxtem 2, 6, 10 and 20. The FINESSE numbers these tests

@@ -55,7 +55,7 @@ _UNITS = {
 
 
 def layout_text(name: str) -> str:
-    """The text of ``tests/finesse/layouts/<name>.kat``."""
+    """The text of ``tests/vs_finesse/layouts/<name>.kat``."""
     return (LAYOUTS / f"{name}.kat").read_text()
 
 

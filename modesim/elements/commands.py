@@ -1,0 +1,142 @@
+"""Function-style commands: link, lambda, modes, tem, xaxis, x2axis, x3axis,
+noxaxis and modesim's trace_config."""
+
+from __future__ import annotations
+
+from modesim.elements.spec import ElementSpec, ParamSpec
+
+LINK = ElementSpec(
+    "link",
+    "command",
+    (),
+    varargs=ParamSpec("items", "link_item", "", None, "Components, ports and lengths."),
+    doc="Connect components in sequence with spaces, as FINESSE 3: each component "
+    "joins the next through its first unconnected port (p2 -> p1 for a chain of "
+    "fresh two-port components; a laser uses p1); a port (BS.p3) is used as given; "
+    "a number between two items is the length (m) of the space joining them (0 when "
+    "absent). Spaces are named <A>_<portA>__<B>_<portB>.",
+)
+
+LAMBDA = ElementSpec(
+    "lambda",
+    "command",
+    (ParamSpec("value", "real", "m", doc="Reference wavelength lambda0.", domain="positive"),),
+    singular=True,
+    doc="Set the reference wavelength lambda0 (default 1064 nm).",
+)
+
+MODES = ElementSpec(
+    "modes",
+    "command",
+    (
+        ParamSpec(
+            "modes",
+            "modes",
+            "",
+            None,
+            "off, even, odd, x, y (each with maxtem) or an explicit list [[n, m], ...].",
+        ),
+        ParamSpec(
+            "maxtem", "int", "", None, "Maximum mode order n + m (0 to 100).", domain="nonnegative"
+        ),
+        ParamSpec("include", "mode_list", "", None, "Extra modes to include."),
+        ParamSpec("remove", "mode_list", "", None, "Modes to remove."),
+    ),
+    singular=True,
+    doc="Select the Hermite-Gauss modes of the simulation: modes(maxtem=2), "
+    "modes(even, 4), modes([[0, 0], [1, 1]]), modes(off). Without modes() only HG00 "
+    "is used (plane-wave model).",
+)
+
+TEM = ElementSpec(
+    "tem",
+    "command",
+    (
+        ParamSpec("laser", "element", "", doc="The laser.", allowed=("laser",)),
+        ParamSpec("n", "int", "", doc="Mode index n (x).", domain="nonnegative"),
+        ParamSpec("m", "int", "", doc="Mode index m (y).", domain="nonnegative"),
+        ParamSpec("factor", "real", "", doc="Relative power of the mode.", domain="nonnegative"),
+        ParamSpec("phase", "real", "deg", 0.0, "Phase of the mode."),
+    ),
+    doc="Set the relative power and phase of mode (n, m) in a laser's output. "
+    "Unlisted modes get 0, HG00 1 unless given.",
+)
+
+
+def _axis(sfx: str) -> tuple[ParamSpec, ...]:
+    return (
+        ParamSpec(
+            "parameter" + sfx, "param_ref", "", doc="Parameter to sweep (elem.param or a var)."
+        ),
+        ParamSpec("mode" + sfx, "enum", "", doc="lin or log spacing.", allowed=("lin", "log")),
+        ParamSpec("start" + sfx, "real", "", doc="First value."),
+        ParamSpec("stop" + sfx, "real", "", doc="Last value."),
+        ParamSpec(
+            "steps" + sfx,
+            "int",
+            "",
+            doc="Number of intervals (steps + 1 points).",
+            domain="atleast1",
+        ),
+    )
+
+
+_RELATIVE = ParamSpec(
+    "relative",
+    "bool",
+    "",
+    False,
+    "Values are offsets from (lin) or factors of (log) the nominal value.",
+)
+
+XAXIS = ElementSpec(
+    "xaxis",
+    "command",
+    (*_axis(""), _RELATIVE),
+    singular=True,
+    doc="Sweep one parameter: xaxis(m1.phi, lin, -10, 10, 100).",
+)
+X2AXIS = ElementSpec(
+    "x2axis",
+    "command",
+    (*_axis("1"), *_axis("2"), _RELATIVE),
+    singular=True,
+    doc="Sweep two parameters on a grid (the second is the inner loop).",
+)
+X3AXIS = ElementSpec(
+    "x3axis",
+    "command",
+    (*_axis("1"), *_axis("2"), *_axis("3"), _RELATIVE),
+    singular=True,
+    doc="Sweep three parameters on a grid.",
+)
+NOXAXIS = ElementSpec(
+    "noxaxis",
+    "command",
+    (),
+    singular=True,
+    doc="Compute a single point (the default).",
+)
+
+TRACE_CONFIG = ElementSpec(
+    "trace_config",
+    "command",
+    (
+        ParamSpec(
+            "symmetric",
+            "bool",
+            "",
+            True,
+            "true (FINESSE 3 default): a port's input and output nodes carry q and "
+            "-conj(q). false: forward and backward beams are traced independently, "
+            "each with its own Gouy phase.",
+        ),
+    ),
+    singular=True,
+    doc="modesim's beam-trace options (not in FINESSE 3).",
+)
+
+COMMANDS = (LINK, LAMBDA, MODES, TEM, XAXIS, X2AXIS, X3AXIS, NOXAXIS, TRACE_CONFIG)
+
+#: Commands of which at most one may appear in a layout together.
+ANALYSES = ("xaxis", "x2axis", "x3axis", "noxaxis")

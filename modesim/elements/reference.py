@@ -1,0 +1,205 @@
+"""Generate the layout-language reference (markdown) from the element registry.
+
+    python -m modesim.elements.reference > docs/language.md
+
+Everything element-specific comes from the declarations in
+:mod:`modesim.elements` (names, aliases, ports, parameters with type, unit,
+default and description), the expression functions and constants from
+:mod:`modesim.model.expressions`, so the reference cannot drift from what the
+parser accepts.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Iterable
+
+from modesim.elements.registry import COMMAND_SPECS, ELEMENT_SPECS
+from modesim.elements.spec import DOMAINS, PARAM_TYPES, ElementSpec, ParamSpec
+
+_SECTIONS = (
+    ("component", "Components"),
+    ("source", "Trace sources"),
+    ("variable", "Variables"),
+    ("detector", "Detectors"),
+)
+
+_INTRO = """\
+# modesim layout language
+
+modesim reads a compatible subset of FINESSE 3 KatScript: the same element
+names (long and short), parameter names, defaults, units, positional order and
+sign conventions, plus modesim's own `qpd`, `bpd` and `trace_config`. This page
+is generated from the element declarations (`python -m modesim.elements.reference`).
+
+## Syntax
+
+```
+# a comment runs to the end of the line
+laser l1 P=1                          # KIND NAME args...
+mirror ITM T=0.014 L=37.5u Rc=-1934   # keyword arguments key=value
+m ETM 0.99995 50u 0 0 2245            # or positional, in declaration order
+s s1 l1.p1 ITM.p1 L=1                 # ports are COMP.PORT, nodes COMP.PORT.i|o
+var Lcav 3994.5
+s cav ITM.p2 ETM.p1 L=Lcav            # references: a var, or ELEM.PARAM (ITM.Rc)
+link(l1, 0.5, eom, 2, ITM)            # function-style commands
+xaxis(ETM.phi, lin, -10, 10,
+      200)                            # newlines are free inside (...) and [...]
+```
+
+* A statement ends at the end of the line, except inside parentheses or brackets.
+* Element statements separate their arguments with spaces, so an expression in
+  one contains no spaces (`R=1-T`), or is put in parentheses (`R=(1 - T)`).
+  Spaces around `=` are accepted. Commands separate arguments with commas.
+* Positional arguments come first, then keyword arguments.
+* Every port `p1`, `p2`, ... of a component has an input node `COMP.pN.i` (light
+  arriving at the component) and an output node `COMP.pN.o` (light leaving it).
+  A detector given a port reads its input node, as in FINESSE 3.
+* Names are letters, digits and `_`; element names must be unique.
+
+## Expressions
+
+* Numbers: `3`, `-2.5`, `1e-3`, `1_000`, one SI suffix {suffixes}
+  (`10M` = 1e7, `1.5m` = 1.5e-3; no exponent together with a suffix),
+  imaginary `2j`, `1.5e3j`. Constants: {constants}.
+* Operators, loosest first: `+ -`, `* / //`, unary `-`/`+`, `**`
+  (right-associative; `-2**2` = -4), parentheses.
+* Functions: {functions}. Real arguments outside a real function's domain give
+  complex results (`sqrt(-1)` = 1j), as for complex arguments.
+* References: `ELEM.PARAM` (any numeric parameter, also derived ones such as a
+  mirror's `Rcx`, or the completed `R`/`T`/`L`), a var by its name (also
+  `NAME.value` or `&NAME`). References may appear in any order in the file; they
+  are evaluated in dependency order and a cycle is an error naming it.
+* Expressions are evaluated by modesim's own evaluator (never Python `eval`).
+* Arrays `[a, b]`: `Rc=[Rcx, Rcy]`, mode lists `[[0, 0], [1, 0]]`.
+* Enum words (`lin`, `log`, `pm`, `am`, `x`, `y`, `even`, `odd`, `off`, ...) are
+  written bare or quoted; `none`, `true`, `false` (also `None`, `True`, `False`).
+
+## Model rules
+
+* Mirrors and beamsplitters take any two of R, T, L (the third is
+  1 - the others; none: R = T = 0.5, L = 0); each must lie in [0, 1] and
+  R + T + L = 1 (relative tolerance 1e-9).
+* `link(A, B, ...)` joins consecutive items with spaces as FINESSE 3 does; a port
+  connected twice, an unknown component, port or node, a duplicate name, an
+  unknown element, command or parameter (with a did-you-mean suggestion), a
+  missing required parameter, a value of the wrong type or out of range, a bad
+  enum word, `maxtem` < 0 or > 100 and dependency cycles are all reported
+  together, each as `FILE:LINE:COL: message` with the source line, a caret and a
+  hint.
+"""
+
+
+def _default_text(p: ParamSpec) -> str:
+    if p.required:
+        return "required"
+    d = p.default
+    if d is None:
+        return "none"
+    if isinstance(d, bool):
+        return "true" if d else "false"
+    if isinstance(d, float):
+        if math.isinf(d):
+            return "inf"
+        return f"{d:g}"
+    if isinstance(d, str):
+        return d if d else "''"
+    return str(d)
+
+
+def _type_text(p: ParamSpec) -> str:
+    if p.type == "enum":
+        return " \\| ".join(p.allowed)
+    if p.type == "element" and p.allowed:
+        return "name of a " + "/".join(p.allowed)
+    text = PARAM_TYPES[p.type]
+    if p.domain:
+        text += f", {DOMAINS[p.domain]}"
+    return text
+
+
+def _signature(spec: ElementSpec) -> str:
+    pos = [p for p in spec.positional]
+    kw = [p for p in spec.params if p.keyword_only]
+
+    def one(p: ParamSpec) -> str:
+        return p.name if p.required else f"[{p.name}]"
+
+    parts = [one(p) for p in pos]
+    if spec.varargs is not None:
+        parts.append(f"{spec.varargs.name}...")
+    parts += [f"[{p.name}=...]" for p in kw]
+    if spec.category == "command":
+        return f"{spec.name}({', '.join(parts)})"
+    return " ".join([spec.name, "NAME", *parts])
+
+
+def _element_section(spec: ElementSpec) -> Iterable[str]:
+    title = f"### `{spec.name}`"
+    if spec.aliases:
+        title += " (" + ", ".join(f"`{a}`" for a in spec.aliases) + ")"
+    yield title
+    yield ""
+    if spec.doc:
+        yield spec.doc
+        yield ""
+    yield f"`{_signature(spec)}`"
+    yield ""
+    if spec.ports:
+        yield "Ports: " + ", ".join(f"`{p}`" for p in spec.ports) + "."
+        yield ""
+    if spec.params or spec.varargs is not None:
+        yield "| parameter | position | type | unit | default | description |"
+        yield "|---|---|---|---|---|---|"
+        positional = spec.positional
+        for p in spec.params:
+            where = "keyword" if p.keyword_only else str(positional.index(p) + 1)
+            name = f"`{p.name}`" + "".join(f" (`{a}`)" for a in p.aliases)
+            yield (
+                f"| {name} | {where} | {_type_text(p)} | {p.unit or '-'} | "
+                f"{_default_text(p)} | {p.doc} |"
+            )
+        if spec.varargs is not None:
+            v = spec.varargs
+            yield (f"| `{v.name}...` | rest | {_type_text(v)} | {v.unit or '-'} | - | {v.doc} |")
+        yield ""
+    if spec.derived:
+        yield (
+            "Derived (readable as references, present in the built model): "
+            + ", ".join(f"`{d}`" for d in spec.derived)
+            + "."
+        )
+        yield ""
+
+
+def generate() -> str:
+    """The full markdown reference."""
+    from modesim.language.parser import SI_EXPONENTS
+    from modesim.model.expressions import CONSTANTS, FUNCTIONS
+
+    suffixes = ", ".join(f"`{k}` (1e{v})" for k, v in SI_EXPONENTS.items())
+    constants = ", ".join(
+        f"`{k}`" for k in CONSTANTS if k.islower() and k not in ("none", "true", "false")
+    )
+    functions = ", ".join(f"`{k}`" for k in FUNCTIONS)
+    lines = [_INTRO.format(suffixes=suffixes, constants=constants, functions=functions)]
+    for category, heading in _SECTIONS:
+        lines.append(f"## {heading}")
+        lines.append("")
+        for spec in ELEMENT_SPECS:
+            if spec.category == category:
+                lines.extend(_element_section(spec))
+    lines.append("## Commands")
+    lines.append("")
+    for spec in COMMAND_SPECS:
+        lines.extend(_element_section(spec))
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def main() -> None:
+    sys.stdout.write(generate())
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,48 @@
+"""The element registry: every declaration, looked up by canonical name or alias.
+
+Built once from the declaration tuples in :mod:`~modesim.elements.components`,
+:mod:`~modesim.elements.sources`, :mod:`~modesim.elements.detectors` and
+:mod:`~modesim.elements.commands`; to add an element, add its declaration there.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from types import MappingProxyType
+
+from modesim.elements.commands import COMMANDS
+from modesim.elements.components import COMPONENTS
+from modesim.elements.detectors import DETECTORS
+from modesim.elements.sources import SOURCES, VARIABLES
+from modesim.elements.spec import ElementSpec
+
+#: Declarations of statements (``KIND NAME args``), in reference order.
+ELEMENT_SPECS: tuple[ElementSpec, ...] = (*COMPONENTS, *SOURCES, *VARIABLES, *DETECTORS)
+#: Declarations of function-style commands.
+COMMAND_SPECS: tuple[ElementSpec, ...] = COMMANDS
+
+
+def _index(specs: tuple[ElementSpec, ...]) -> Mapping[str, ElementSpec]:
+    out: dict[str, ElementSpec] = {}
+    for spec in specs:
+        for alias in spec.names:
+            if alias in out:
+                raise ValueError(f"duplicate element name {alias!r}")
+            out[alias] = spec
+    return MappingProxyType(out)
+
+
+#: Every element keyword (canonical and short) -> declaration.
+ELEMENTS: Mapping[str, ElementSpec] = _index(ELEMENT_SPECS)
+#: Every command name -> declaration.
+COMMAND_TABLE: Mapping[str, ElementSpec] = _index(COMMAND_SPECS)
+
+
+def element_spec(kind: str) -> ElementSpec | None:
+    """The declaration of element keyword ``kind`` ('m' or 'mirror'), or None."""
+    return ELEMENTS.get(kind)
+
+
+def command_spec(name: str) -> ElementSpec | None:
+    """The declaration of command ``name`` ('xaxis'), or None."""
+    return COMMAND_TABLE.get(name)

@@ -104,6 +104,7 @@ class DetectorSet:
             elif det.kind == "ad":
                 yield dict(name=det.name, units="sqrt(W)", dtype="complex128", **base)
             elif det.kind == "fd":
+                attrs["modes"] = [[int(n), int(m)] for n, m in self.modes]
                 yield dict(
                     name=det.name,
                     units="sqrt(W)",

@@ -1765,3 +1765,61 @@ def apply_overrides(model: Model, overrides: Mapping[str, Any]) -> Model:
     new_program = replace(program, values=MappingProxyType(new_values), fixed=frozenset(fixed))
     note = " (with overrides " + ", ".join(f"{k}={_fmt(v)}" for k, v in overrides.items()) + ")"
     return _assemble(new_program, note=note)
+
+
+# ======================================================= parameter look-up (public)
+def _unknown(target: str, candidates: list[str]) -> ModesimError:
+    return ModesimError.at(
+        f"unknown parameter '{target}'",
+        None,
+        did_you_mean(target, candidates)
+        or "targets are element.parameter (e.g. ITM.phi), a var name or lambda0",
+    )
+
+
+def _plain_owner(model: Model, target: str):
+    """(owner, parameter name) for a model assembled by hand (no parameter program)."""
+    elem, _, param = target.lstrip("&").partition(".")
+    owner = model.components.get(elem) or model.detectors.get(elem)
+    if owner is None or param not in owner.params:
+        candidates = list(model.variables)
+        for o in (*model.components.values(), *model.detectors.values()):
+            candidates.extend(f"{o.name}.{p}" for p in o.params)
+        raise _unknown(target, candidates)
+    return owner, param
+
+
+def parameter_value(model: Model, target: str) -> Any:
+    """The current value of ``target`` ('ITM.Rc', a var name, 'g1.w0', 'lambda0')."""
+    program = model.program
+    if isinstance(program, Program):
+        key = program.slot_key(target)
+        if key is None:
+            candidates = [k for k in program.slots if not k.endswith(".value")]
+            raise _unknown(target, [*candidates, *program.var_names])
+        return program.values.get(key)
+    if target in model.variables:
+        return model.variables[target]
+    if target == "lambda0":
+        return model.lambda0
+    owner, param = _plain_owner(model, target)
+    return owner.params[param]
+
+
+def parameter_unit(model: Model, target: str) -> str:
+    """The declared unit of ``target`` ('deg' for ITM.phi; '' for a var)."""
+    program = model.program
+    if isinstance(program, Program):
+        key = program.slot_key(target)
+        if key is None:
+            raise _unknown(target, list(program.slots))
+        spec = program.slots[key].param
+        return spec.unit if spec is not None else ""
+    if target in model.variables:
+        return ""
+    if target == "lambda0":
+        return "m"
+    owner, param = _plain_owner(model, target)
+    spec = element_spec(owner.kind)
+    p = spec.param(param) if spec is not None else None
+    return p.unit if p is not None else ""

@@ -156,7 +156,7 @@ class SweepAxis:
 
     ``target`` is ``'elem.param'`` or a var name; ``scale`` 'lin' or 'log';
     ``steps`` intervals (steps + 1 points); ``relative`` adds the values to the
-    parameter's nominal value (lin) or multiplies it (log).
+    parameter's nominal value (for log axes too, as FINESSE 3.0.2 does).
     """
 
     target: str
@@ -236,6 +236,20 @@ class Model:
         from modesim.model.build import apply_overrides
 
         return apply_overrides(self, overrides)
+
+    def parameter_value(self, target: str) -> Value:
+        """The current value of an override/sweep target: ``'ITM.Rc'`` (aliases
+        accepted), a var name, a gauss parameter (``'g1.w0'``) or ``'lambda0'``.
+        ModesimError with a suggestion for an unknown target."""
+        from modesim.model.build import parameter_value
+
+        return parameter_value(self, target)
+
+    def parameter_unit(self, target: str) -> str:
+        """The declared unit of a target (``'deg'`` for ``ITM.phi``; ``''`` for a var)."""
+        from modesim.model.build import parameter_unit
+
+        return parameter_unit(self, target)
 
     def run(
         self,

@@ -1,0 +1,310 @@
+"""``modesim run``, ``modesim sweep``, ``modesim show`` and ``modesim plot``: thin
+commands over :mod:`modesim.runner`, :mod:`modesim.sweep` and :mod:`modesim.plot`."""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import shlex
+import signal
+import sys
+from pathlib import Path
+from typing import Any
+
+import click
+
+from modesim.cli import main
+from modesim.cli.common import EXIT_USAGE, report_errors
+from modesim.errors import ModesimError
+
+#: Exit status after Ctrl-C (128 + SIGINT) and SIGTERM (128 + SIGTERM).
+EXIT_SIGINT = 128 + signal.SIGINT
+EXIT_SIGTERM = 128 + signal.SIGTERM
+#: Exit status when a run fails for a reason that is not bad input (a worker crash).
+EXIT_FAILURE = 1
+
+_SI = {"p": 1e-12, "n": 1e-9, "u": 1e-6, "m": 1e-3, "k": 1e3, "M": 1e6, "G": 1e9, "T": 1e12}
+_NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?([pnumkMGT])?$")
+
+
+def parse_value(text: str) -> Any:
+    """A ``--set`` value: a number (``1e-3``, ``2.5``, ``inf``, SI suffixes as in
+    layouts: ``1m`` = 1e-3, ``9M`` = 9e6), ``true``/``false``, or else the word."""
+    t = text.strip()
+    low = t.lower()
+    if low in ("inf", "+inf", "-inf"):
+        return -math.inf if low.startswith("-") else math.inf
+    if low in ("true", "false"):
+        return low == "true"
+    m = _NUMBER.match(t)
+    if m:
+        base = t[:-1] if m.group(3) else t
+        value = float(base) * (_SI[m.group(3)] if m.group(3) else 1.0)
+        if m.group(3) is None and re.fullmatch(r"[+-]?\d+", t):
+            return int(t)
+        return value
+    return t
+
+
+def parse_sets(items: tuple[str, ...]) -> dict[str, Any]:
+    """``('ITM.Rc=2', 'g1.w0=1m')`` -> ``{'ITM.Rc': 2, 'g1.w0': 0.001}``."""
+    out: dict[str, Any] = {}
+    for item in items:
+        target, eq, value = item.partition("=")
+        target = target.strip()
+        if not eq or not target or not value.strip():
+            raise ModesimError.at(
+                f"--set expects PARAM=VALUE, got '{item}'", suggestion="e.g. --set ITM.Rc=2.5"
+            )
+        out[target] = parse_value(value)
+    return out
+
+
+def command_line() -> str:
+    """The current command in canonical form (``modesim run cavity.kat --maxtem 4``),
+    rebuilt from the parsed arguments, as recorded in result files."""
+    ctx = click.get_current_context()
+    parts = ["modesim", ctx.info_name or ""]
+    for p in ctx.command.params:
+        value = ctx.params.get(p.name or "")
+        if isinstance(p, click.Argument):
+            if value is not None:
+                parts.extend(str(v) for v in (value if isinstance(value, tuple) else (value,)))
+            continue
+        if value is None or value is False or value == () or value == p.default:
+            continue
+        flag = max(p.opts, key=len)
+        if isinstance(p, click.Option) and p.is_flag:
+            parts.append(flag)
+        else:
+            for v in value if isinstance(value, tuple) else (value,):
+                parts.extend([flag, str(v)])
+    return shlex.join(parts)
+
+
+def _progress(quiet: bool, label: str) -> Any:
+    """The progress bar on stderr (drawn only on a terminal, after
+    ``MODESIM_PROGRESS_DELAY`` seconds, default 1)."""
+    from modesim.sweep.progress import ProgressBar
+
+    raw = os.environ.get("MODESIM_PROGRESS_DELAY", "1")
+    try:
+        delay = float(raw)
+    except ValueError:
+        raise ModesimError.at(
+            f"MODESIM_PROGRESS_DELAY must be a number of seconds, not '{raw}'",
+            suggestion="e.g. MODESIM_PROGRESS_DELAY=0 to always show the bar",
+        ) from None
+    return ProgressBar(sys.stderr, label=label, enabled=False if quiet else None, delay=delay)
+
+
+# ------------------------------------------------------------------------------- run
+@main.command("run")
+@click.argument("layout", type=click.Path(dir_okay=False))
+@click.option(
+    "-o", "--output", "out", type=click.Path(dir_okay=False), help="Result file [LAYOUT stem].h5"
+)
+@click.option(
+    "--set", "sets", multiple=True, metavar="PARAM=VALUE", help="Override a parameter (repeatable)."
+)
+@click.option("--maxtem", type=click.IntRange(min=0), help="Mode order (overrides modes()).")
+@click.option("--force", is_flag=True, help="Overwrite an existing result file.")
+@click.option("-q", "--quiet", is_flag=True, help="No progress bar, no summary.")
+@report_errors
+def run_command(
+    layout: str,
+    out: str | None,
+    sets: tuple[str, ...],
+    maxtem: int | None,
+    force: bool,
+    quiet: bool,
+) -> None:
+    """Run LAYOUT's analysis (noxaxis, xaxis, x2axis, x3axis) and write the result."""
+    from modesim.api import load
+    from modesim.runner import run_model
+
+    path = Path(out) if out else Path(Path(layout).stem + ".h5")
+    if path.exists() and not force:
+        raise ModesimError.at(
+            f"'{path}' already exists; not overwriting it",
+            suggestion="pass --force to replace it, or choose another file with -o",
+        )
+    overrides = parse_sets(sets)
+    model = load(layout)
+    bar = _progress(quiet, "run")
+    try:
+        result = run_model(
+            model, maxtem=maxtem, overrides=overrides, progress=bar, command=command_line()
+        )
+    except KeyboardInterrupt:
+        bar.close()
+        click.echo("interrupted; nothing written", err=True)
+        sys.exit(EXIT_SIGINT)
+    finally:
+        bar.close()  # end the bar's line before any message
+    result.to_hdf5(path, overwrite=force)
+    if not quiet:
+        click.echo(result.summary())
+        n = math.prod(result.shape)
+        click.echo(f"wrote {path} ({n} point{'s' if n != 1 else ''})")
+
+
+# ----------------------------------------------------------------------------- sweep
+@main.command("sweep")
+@click.argument("config", type=click.Path(dir_okay=False))
+@click.option(
+    "-o", "--output", "out", type=click.Path(dir_okay=False), help="Result file [CONFIG stem].h5"
+)
+@click.option("--resume", is_flag=True, help="Continue the unfinished sweep in the file.")
+@click.option("--force", is_flag=True, help="Start again, overwriting an existing file.")
+@click.option(
+    "-j",
+    "--workers",
+    type=click.IntRange(min=1),
+    default=1,
+    show_default=True,
+    help="Local worker processes.",
+)
+@click.option("-q", "--quiet", is_flag=True, help="No progress bar, no summary.")
+@report_errors
+def sweep_command(
+    config: str, out: str | None, resume: bool, force: bool, workers: int, quiet: bool
+) -> None:
+    """Run the sweep of a TOML CONFIG, chunk by chunk, into a resumable file."""
+    from modesim.sweep.config import load_config, plan_job
+    from modesim.sweep.engine import Interrupted, run_job
+    from modesim.sweep.executors import WorkerError, make_executor
+
+    if resume and force:
+        raise ModesimError.at(
+            "--resume and --force contradict each other",
+            suggestion="--resume continues the file, --force starts it again",
+        )
+    path = Path(out) if out else Path(Path(config).stem + ".h5")
+    cfg = load_config(config)
+    job = plan_job(cfg, command=command_line())
+    was_complete = False
+    if resume and path.exists():
+        from modesim.results import read_result
+
+        try:
+            was_complete = read_result(path).complete
+        except ModesimError:
+            pass  # run_job reports what is wrong with the file
+    bar = _progress(quiet, "sweep")
+    resume_cmd = shlex.join(["modesim", "sweep", config, "--resume", *(["-o", out] if out else [])])
+    try:
+        result = run_job(
+            job,
+            path,
+            resume=resume,
+            force=force,
+            executor=make_executor(workers),
+            checkpoint_interval=cfg.checkpoint_interval,
+            progress=bar,
+        )
+    except ModesimError:
+        bar.close()
+        raise
+    except (KeyboardInterrupt, WorkerError) as exc:
+        bar.close()
+        saved = _points_saved(path)
+        if isinstance(exc, WorkerError):
+            click.echo(f"error: {exc}", err=True)
+        else:
+            click.echo("interrupted", err=True)
+        if saved is not None:
+            click.echo(
+                f"{saved[0]}/{saved[1]} points are saved in {path}; continue with: {resume_cmd}",
+                err=True,
+            )
+        if isinstance(exc, WorkerError):
+            sys.exit(EXIT_FAILURE)
+        sigterm = isinstance(exc, Interrupted) and exc.signum == signal.SIGTERM
+        sys.exit(EXIT_SIGTERM if sigterm else EXIT_SIGINT)
+    bar.close()
+    if was_complete:
+        if not quiet:
+            click.echo(f"nothing to do: {path} already holds the complete sweep")
+        return
+    if not quiet:
+        click.echo(result.summary())
+        click.echo(f"wrote {path} ({math.prod(result.shape)} points)")
+
+
+def _points_saved(path: Path) -> tuple[int, int] | None:
+    from modesim.results import read_result
+
+    try:
+        r = read_result(path)
+    except ModesimError:
+        return None
+    if r.sweep is None:
+        return None
+    return r.sweep.points_done, math.prod(r.shape)
+
+
+# ------------------------------------------------------------------------------ show
+@main.command("show")
+@click.argument("result", type=click.Path(dir_okay=False))
+@report_errors
+def show_command(result: str) -> None:
+    """Print the metadata of a result file and a summary of each output."""
+    from modesim.results import read_result
+    from modesim.results.summary import describe
+
+    click.echo(describe(read_result(result)))
+
+
+# ------------------------------------------------------------------------------ plot
+@main.command("plot")
+@click.argument("result", type=click.Path(dir_okay=False))
+@click.argument("outputs", nargs=-1)
+@click.option("-o", "--output", "out", type=click.Path(dir_okay=False), help="Figure file.")
+@click.option(
+    "--part",
+    type=click.Choice(["re", "im", "abs", "deg"]),
+    default=None,
+    help="Part of complex outputs [re for real outputs, abs for complex].",
+)
+@report_errors
+def plot_command(result: str, outputs: tuple[str, ...], out: str | None, part: str | None) -> None:
+    """Plot OUTPUTS (default: all) of a result file: lines for a 1-D sweep, images for
+    a 2-D sweep. Without -o, opens a window (or, without a display, writes
+    [RESULT stem].png)."""
+    from modesim.plot import plot_result, require_matplotlib
+    from modesim.results import read_result
+
+    matplotlib = require_matplotlib()
+    res = read_result(result)
+    if out is not None:
+        fig = plot_result(res, outputs, part)
+        _save(fig, Path(out))
+        return
+    import matplotlib.pyplot as plt
+
+    if not _interactive(matplotlib.get_backend()):
+        fig = plot_result(res, outputs, part)
+        _save(fig, Path(Path(result).stem + ".png"))
+        return
+    fig = plt.figure(layout="constrained")
+    plot_result(res, outputs, part, figure=fig)
+    plt.show()
+
+
+def _interactive(backend: str) -> bool:
+    return backend.lower() not in {"agg", "pdf", "ps", "svg", "pgf", "cairo", "template"}
+
+
+def _save(fig: Any, path: Path) -> None:
+    try:
+        fig.savefig(path)
+    except ValueError as exc:  # unknown file extension
+        raise ModesimError.at(
+            f"cannot write figure '{path}': {exc}", suggestion="use .png, .pdf or .svg"
+        ) from None
+    click.echo(f"wrote {path}")
+
+
+__all__ = ["EXIT_USAGE", "parse_sets", "parse_value"]

@@ -1,0 +1,266 @@
+"""The :class:`Result` of a run or sweep: arrays by output name, the axes, the trace
+and the metadata needed to reproduce it.
+
+A result is immutable: its arrays are read-only. Every output array has the grid
+shape (one entry per axis, in axis order; ``()`` for ``noxaxis``) followed by the
+output's per-point shape (``()`` for scalar detectors). A sweep that has not finished
+carries a :class:`SweepState` whose ``done`` mask marks the computed points; the
+others hold NaN.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from modesim.errors import ModesimError, did_you_mean
+from modesim.results.axes import Axis
+
+
+def _readonly(arr: np.ndarray) -> np.ndarray:
+    """A read-only view of ``arr`` (no copy; the result's consumers cannot modify it)."""
+    view = np.asarray(arr).view()
+    view.flags.writeable = False
+    return view
+
+
+def plain_value(value: Any) -> Any:
+    """Normalise an attribute value: numpy scalars to Python scalars, arrays and
+    lists to (nested) tuples, bytes to str; so that what is written reads back equal."""
+    if isinstance(value, bytes):
+        return value.decode()
+    if isinstance(value, np.ndarray):
+        if value.ndim == 0:
+            return plain_value(value[()])
+        return tuple(plain_value(v) for v in value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, list | tuple):
+        return tuple(plain_value(v) for v in value)
+    return value
+
+
+@dataclass(frozen=True)
+class OutputInfo:
+    """What one output is: ``name`` (``'P_refl'`` or ``'QPD1.pringle'``), the
+    ``detector`` and its ``kind`` (pd, pd1, ad, qpd, ...), the ``node`` it watches
+    (None for detectors without one), ``units`` (``'W'``, ``'sqrt(W)'``, ...),
+    ``dtype`` ('float64' or 'complex128'), per-point ``shape`` and extra ``attrs``
+    (e.g. demodulation ``f`` in Hz and ``phase`` in degrees)."""
+
+    name: str
+    detector: str
+    kind: str
+    node: str | None
+    units: str
+    dtype: str = "float64"
+    shape: tuple[int, ...] = ()
+    attrs: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "shape", tuple(int(n) for n in self.shape))
+        clean = {k: plain_value(v) for k, v in dict(self.attrs).items() if v is not None}
+        object.__setattr__(self, "attrs", MappingProxyType(clean))
+
+    @classmethod
+    def from_spec(cls, spec: Any) -> OutputInfo:
+        """Copy any object with the attributes of ``modesim.simulation.OutputSpec``
+        into a plain, picklable OutputInfo."""
+        return cls(
+            name=str(spec.name),
+            detector=str(spec.detector),
+            kind=str(spec.kind),
+            node=None if spec.node is None else str(spec.node),
+            units=str(spec.units),
+            dtype=str(np.dtype(spec.dtype)),
+            shape=tuple(spec.shape),
+            attrs=dict(spec.attrs or {}),
+        )
+
+    def __reduce__(self) -> tuple:
+        # MappingProxyType does not pickle; rebuild from a plain dict.
+        return (
+            OutputInfo,
+            (
+                self.name,
+                self.detector,
+                self.kind,
+                self.node,
+                self.units,
+                self.dtype,
+                self.shape,
+                dict(self.attrs),
+            ),
+        )
+
+    @property
+    def is_complex(self) -> bool:
+        return np.dtype(self.dtype).kind == "c"
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """Provenance of a result (the HDF5 root attributes): the full layout text and
+    its path, the command line, the mode order, the wavelength (m), the parameter
+    overrides, the modesim version and the creation time (ISO 8601, UTC)."""
+
+    layout: str
+    layout_path: str
+    command: str
+    maxtem: int
+    lambda0: float
+    overrides: Mapping[str, Any] = field(default_factory=dict)
+    modesim_version: str = ""
+    created: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "overrides", MappingProxyType(dict(self.overrides)))
+
+    def __reduce__(self) -> tuple:
+        return (
+            RunInfo,
+            (
+                self.layout,
+                self.layout_path,
+                self.command,
+                self.maxtem,
+                self.lambda0,
+                dict(self.overrides),
+                self.modesim_version,
+                self.created,
+            ),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class SweepState:
+    """Bookkeeping of a sweep file: the sweep ``config`` text and ``config_path``, a
+    ``fingerprint`` of everything that determines the numbers (resume refuses a
+    mismatch), the ``chunk_size`` in points, and ``done``, a boolean mask of the grid
+    marking the points already computed."""
+
+    config: str
+    config_path: str
+    fingerprint: str
+    chunk_size: int
+    done: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "done", _readonly(np.asarray(self.done, dtype=bool)))
+
+    @property
+    def points_done(self) -> int:
+        return int(np.count_nonzero(self.done))
+
+    @property
+    def complete(self) -> bool:
+        return bool(np.all(self.done))
+
+
+@dataclass(frozen=True, eq=False)
+class Result:
+    """Arrays by output name over the sweep grid, with axes, trace and metadata.
+
+    ``outputs[name]`` has shape ``self.shape + info[name].shape``. ``trace[node]``
+    maps ``'qx'`` and ``'qy'`` to the complex beam parameter (m) at that detector
+    node: a 0-d array where it is the same at every point, else grid-shaped.
+    """
+
+    outputs: Mapping[str, np.ndarray]
+    info: Mapping[str, OutputInfo]
+    axes: tuple[Axis, ...]
+    trace: Mapping[str, Mapping[str, np.ndarray]]
+    meta: RunInfo
+    sweep: SweepState | None = None
+
+    def __post_init__(self) -> None:
+        if set(self.outputs) != set(self.info):
+            raise ValueError("outputs and info must name the same outputs")
+        shape = tuple(a.size for a in self.axes)
+        outs = {}
+        for name, arr in self.outputs.items():
+            arr = np.asarray(arr)
+            expected = shape + self.info[name].shape
+            if arr.shape != expected:
+                raise ValueError(f"output {name!r} has shape {arr.shape}, expected {expected}")
+            outs[name] = _readonly(arr)
+        trace = {}
+        for node, planes in self.trace.items():
+            trace[node] = MappingProxyType(
+                {k: _readonly(np.asarray(v, dtype=np.complex128)) for k, v in planes.items()}
+            )
+        object.__setattr__(self, "outputs", MappingProxyType(outs))
+        object.__setattr__(self, "info", MappingProxyType(dict(self.info)))
+        object.__setattr__(self, "axes", tuple(self.axes))
+        object.__setattr__(self, "trace", MappingProxyType(trace))
+
+    # --------------------------------------------------------------- access
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The grid shape: one entry per axis (``()`` for a single point)."""
+        return tuple(a.size for a in self.axes)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Output names, in detector order."""
+        return tuple(self.outputs)
+
+    @property
+    def complete(self) -> bool:
+        """False for a sweep file whose points are not all computed yet."""
+        return self.sweep is None or self.sweep.complete
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.outputs[name]
+        except KeyError:
+            raise ModesimError.at(
+                f"no output named '{name}' in this result",
+                suggestion=did_you_mean(name, list(self.outputs))
+                or f"outputs are: {', '.join(self.outputs) or '(none)'}",
+            ) from None
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.outputs
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.outputs)
+
+    def __len__(self) -> int:
+        return len(self.outputs)
+
+    def axis(self, name: str) -> Axis:
+        """The axis called ``name`` (or the one moving parameter ``name``)."""
+        for ax in self.axes:
+            if ax.name == name or any(m.param == name for m in ax.members):
+                return ax
+        raise ModesimError.at(
+            f"no axis named '{name}' in this result",
+            suggestion=did_you_mean(name, [a.name for a in self.axes])
+            or f"axes are: {', '.join(a.name for a in self.axes) or '(none: single point)'}",
+        )
+
+    # --------------------------------------------------------------- output
+    def to_hdf5(self, path: str | Path, overwrite: bool = False) -> Path:
+        """Write the result to ``path`` (schema ``modesim-result`` version 1) through a
+        temporary file renamed into place; refuses to replace an existing file unless
+        ``overwrite``. Returns the path written."""
+        from modesim.results.hdf5 import write_result
+
+        return write_result(self, path, overwrite=overwrite)
+
+    def summary(self) -> str:
+        """A compact text summary: one value per output for a single point, the range
+        per output for a sweep."""
+        from modesim.results.summary import summarize
+
+        return "\n".join(summarize(self))
+
+    def __repr__(self) -> str:
+        dims = ", ".join(f"{a.name}: {a.size}" for a in self.axes) or "single point"
+        return f"<Result ({dims}) outputs: {', '.join(self.outputs)}>"

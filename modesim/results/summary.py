@@ -1,0 +1,139 @@
+"""Text summaries of a :class:`~modesim.results.result.Result` for the terminal:
+``modesim run`` prints :func:`summarize`, ``modesim show`` prints :func:`describe`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from modesim.results.result import Result
+
+
+def format_number(x: complex | float) -> str:
+    """Six significant digits; complex numbers as ``a+bj``."""
+    x = complex(x) if np.iscomplexobj(x) else float(x)
+    if isinstance(x, complex):
+        sign = "-" if x.imag < 0 or (x.imag == 0 and np.signbit(x.imag)) else "+"
+        return f"{x.real:.6g}{sign}{abs(x.imag):.6g}j"
+    return f"{x:.6g}"
+
+
+def _with_units(text: str, units: str) -> str:
+    return f"{text} {units}" if units else text
+
+
+def _value_summary(values: np.ndarray, units: str, single: bool) -> str:
+    """``value units`` for one number, else ``min .. max units`` over the finite
+    values (for complex data the range of the modulus, marked ``|.|``)."""
+    if single and values.size == 1:
+        return _with_units(format_number(values.reshape(-1)[0]), units)
+    data = values.reshape(-1)
+    finite = data[np.isfinite(data)]
+    if finite.size == 0:
+        return "no finite values" if data.size else "empty"
+    prefix = ""
+    if np.iscomplexobj(finite):
+        finite = np.abs(finite)
+        prefix = "|.| "
+    lo, hi = float(finite.min()), float(finite.max())
+    text = f"{prefix}{format_number(lo)} .. {format_number(hi)}"
+    if finite.size < data.size:
+        text += f" ({data.size - finite.size} not finite)"
+    return _with_units(text, units)
+
+
+def output_summary(result: Result, name: str) -> str:
+    """The value of output ``name`` for a single point, its range for a sweep (over the
+    computed points only, for an unfinished sweep), with units."""
+    info = result.info[name]
+    data = result.outputs[name]
+    done = None if result.sweep is None else result.sweep.done
+    if done is not None:
+        if not done.any():
+            return "not computed yet"
+        data = data[done] if done.ndim else data
+    single = result.shape == () and not info.shape
+    return _value_summary(np.asarray(data), info.units, single)
+
+
+def summarize(result: Result) -> list[str]:
+    """One line per output: ``name = value units`` for a single point, ``name: min ..
+    max units`` for a sweep."""
+    if not result.outputs:
+        return ["  (no outputs)"]
+    width = max(len(n) for n in result.outputs)
+    lines = []
+    for name in result.outputs:
+        single = result.shape == () and not result.info[name].shape
+        sep = "=" if single else ":"
+        lines.append(f"  {name:<{width}} {sep} {output_summary(result, name)}")
+    return lines
+
+
+def describe(result: Result) -> str:
+    """Metadata, axes, outputs and trace of a result, for ``modesim show``."""
+    m = result.meta
+    total = int(np.prod(result.shape, dtype=np.int64))
+    lines = [
+        f"layout:    {m.layout_path}",
+        f"created:   {m.created}   modesim {m.modesim_version}",
+        f"command:   {m.command}",
+        f"maxtem:    {m.maxtem}   lambda0: {format_number(m.lambda0)} m",
+    ]
+    if m.overrides:
+        lines.append(
+            "overrides: "
+            + ", ".join(f"{k}={format_number_or_text(v)}" for k, v in m.overrides.items())
+        )
+    if result.sweep is not None:
+        status = "complete" if result.complete else "INCOMPLETE (resume with --resume)"
+        lines.append(
+            f"sweep:     {result.sweep.points_done}/{_points(total)}, {status}; "
+            f"config {result.sweep.config_path}"
+        )
+    if result.axes:
+        dims = " x ".join(str(n) for n in result.shape)
+        lines.append(f"axes ({dims} = {_points(total)}):" if len(result.shape) > 1 else "axes:")
+        for ax in result.axes:
+            if ax.name != ax.param or ax.zipped:
+                lines.append(f"  {ax.name}:")
+            indent = "    " if ax.name != ax.param or ax.zipped else "  "
+            for p in ax.members:
+                rel = f", relative to {format_number(p.nominal)}" if p.relative else ""
+                rng = f"{format_number(p.values[0])} .. {format_number(p.values[-1])}"
+                lines.append(
+                    f"{indent}{p.param}: {_points(ax.size)} {p.scale} "
+                    f"{_with_units(rng, p.units)}{rel}"
+                )
+    else:
+        lines.append("axes:      none (single point)")
+    lines.append("outputs:")
+    width = max((len(n) for n in result.outputs), default=0)
+    for name in result.outputs:
+        info = result.info[name]
+        extra = "".join(f" {k}={format_number_or_text(v)}" for k, v in info.attrs.items())
+        at = f" @ {info.node}" if info.node else ""
+        shape = f" per point {info.shape}" if info.shape else ""
+        lines.append(f"  {name:<{width}}  {info.kind}{at}{extra} [{info.dtype}{shape}]")
+        lines.append(f"  {'':<{width}}  {output_summary(result, name)}")
+    if result.trace:
+        lines.append("trace (q = z + i zR, m):")
+        for node, planes in result.trace.items():
+            parts = []
+            for plane, q in planes.items():
+                if q.ndim == 0:
+                    parts.append(f"{plane} = {format_number(q[()])}")
+                else:
+                    parts.append(f"{plane} varies over the sweep")
+            lines.append(f"  {node}: " + ", ".join(parts))
+    return "\n".join(lines)
+
+
+def _points(n: int) -> str:
+    return f"{n} point" if n == 1 else f"{n} points"
+
+
+def format_number_or_text(value: object) -> str:
+    """Numbers as :func:`format_number`, anything else as text."""
+    if isinstance(value, int | float | complex | np.number) and not isinstance(value, bool):
+        return format_number(value)
+    return str(value)

@@ -162,9 +162,18 @@ class Simulation:
         model = self.model.with_overrides(dict(overrides or {}))
         network = build_network(model)
         needs_trace = self.modal or self.detectors.needs_trace
-        trace = (
-            self._trace(model, network) if needs_trace and (model.gauss or model.cavities) else None
-        )
+        trace = None
+        if model.gauss or model.cavities:
+            if needs_trace:
+                trace = self._trace(model, network)
+            else:
+                # A plane-wave model needs no beam; it is traced only so that the
+                # results can record q at the detectors. A beam that cannot be traced
+                # (e.g. an unstable cavity) is then left out (NaN), not an error.
+                try:
+                    trace = self._trace(model, network)
+                except ModesimError:
+                    trace = None
         if self.modal and trace is None:
             raise ModesimError.at(
                 "higher-order modes need a beam: the layout has modes(...) but no gauss or "

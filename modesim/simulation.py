@@ -27,7 +27,7 @@ from modesim.trace.tracer import BeamTrace, trace_beam
 
 @dataclass(frozen=True)
 class OutputSpec:
-    """One output of a simulation (see docs/results.md)."""
+    """One output of a simulation (see README.md, "The result file")."""
 
     name: str
     detector: str

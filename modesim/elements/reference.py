@@ -1,6 +1,7 @@
 """Generate the layout-language reference (markdown) from the element registry.
 
-    python -m modesim.elements.reference > docs/language.md
+    python -m modesim.elements.reference                    # print it
+    python -m modesim.elements.reference --readme README.md # refresh the README's copy
 
 Everything element-specific comes from the declarations in
 :mod:`modesim.elements` (names, aliases, ports, parameters with type, unit,
@@ -197,8 +198,39 @@ def generate() -> str:
     return "\n".join(lines).rstrip() + "\n"
 
 
+README_START = (
+    "<!-- language reference: generated from the element registry by "
+    "`python -m modesim.elements.reference --readme README.md`; do not edit by hand -->"
+)
+README_END = "<!-- end of language reference -->"
+
+
+def readme_section() -> str:
+    """:func:`generate` with every heading one level deeper, for the README."""
+    out = []
+    for line in generate().splitlines():
+        out.append("#" + line if line.startswith("#") else line)
+    return "\n".join(out).rstrip() + "\n"
+
+
+def update_readme(path: str) -> None:
+    """Replace the text between the README markers with :func:`readme_section`."""
+    with open(path, encoding="utf-8") as fh:
+        text = fh.read()
+    head, sep, rest = text.partition(README_START)
+    _, sep2, tail = rest.partition(README_END)
+    if not sep or not sep2:
+        raise SystemExit(f"{path}: the language-reference markers are missing")
+    new = head + README_START + "\n" + readme_section() + README_END + tail
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write(new)
+
+
 def main() -> None:
-    sys.stdout.write(generate())
+    if len(sys.argv) == 3 and sys.argv[1] == "--readme":
+        update_readme(sys.argv[2])
+    else:
+        sys.stdout.write(generate())
 
 
 if __name__ == "__main__":

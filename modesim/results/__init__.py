@@ -1,6 +1,6 @@
 """Results: the :class:`Result` object and the versioned HDF5 schema (writer, reader).
 
-See docs/results.md for the file layout.
+See README.md, "The result file", for the file layout.
 """
 
 from modesim.results.axes import Axis, AxisParam

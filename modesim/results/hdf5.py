@@ -1,6 +1,6 @@
 """The versioned HDF5 result file: schema ``modesim-result``, version 1.
 
-Layout of a file (see docs/results.md for the full reference)::
+Layout of a file (see README.md, "The result file" for the full reference)::
 
     /                      root attributes: schema, schema_version, modesim_version,
                            created, layout, layout_path, command, maxtem, lambda0,

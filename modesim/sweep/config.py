@@ -1,6 +1,6 @@
 """Sweep configurations: TOML files that name a layout and the axes to sweep.
 
-Schema (every key but ``layout`` optional; full reference in docs/results.md)::
+Schema (every key but ``layout`` optional; full reference in README.md, "Sweep configurations")::
 
     layout = "fabry_perot_readout.kat"   # path relative to this file
     maxtem = 6                           # mode order (default: the layout's modes())

@@ -107,6 +107,10 @@ def test_reference_lists_every_element_parameter_and_command():
             assert f"| `{p.name}`" in text
 
 
-def test_docs_language_md_is_up_to_date():
-    # Regenerate with: python -m modesim.elements.reference > docs/language.md
-    assert (ROOT / "docs" / "language.md").read_text() == generate()
+def test_readme_language_reference_is_up_to_date():
+    # Regenerate with: python -m modesim.elements.reference --readme README.md
+    from modesim.elements.reference import README_END, README_START, readme_section
+
+    text = (ROOT / "README.md").read_text()
+    section = text.split(README_START, 1)[1].split(README_END, 1)[0]
+    assert section == "\n" + readme_section()

@@ -140,3 +140,20 @@ def test_paper_table_rows_that_reproduce():
     assert rows["OC"]["gouy_x"] - rows["FP"]["gouy_x"] == pytest.approx(45, abs=0.5)
     refl = json.loads(run("trace", PAPER, "--json", "--from", "IC.p1.o", "--to", "QPD.p1.i").output)
     assert 92 + refl[-1]["gouy_y"] == pytest.approx(278, abs=1)
+
+
+GOLDEN = Path(__file__).resolve().parents[1] / "golden"
+
+
+@pytest.mark.parametrize("path", sorted(GOLDEN.glob("*_errors.kat")), ids=lambda p: p.stem)
+def test_check_reports_every_golden_error_with_exit_2(path, monkeypatch):
+    """`modesim check` on each bad golden layout prints its full report (every error
+    with FILE:LINE:COL, the source line, a caret and the hint) and exits 2, with no
+    traceback."""
+    monkeypatch.chdir(GOLDEN)
+    result = CliRunner().invoke(main, ["check", path.name])
+    assert result.exit_code == 2
+    assert "Traceback" not in result.output
+    expected = path.with_suffix(".err").read_text()
+    for line in expected.splitlines():
+        assert line in result.output

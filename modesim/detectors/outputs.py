@@ -87,7 +87,7 @@ class DetectorSet:
     def _segmented_names(self, det: Detector) -> tuple[str, ...]:
         from modesim.detectors import segmented
 
-        return segmented.output_names(det)
+        return segmented.detector_layout(segmented.geometry_for(det)).output_names
 
     def specs(self) -> Iterator[dict[str, Any]]:
         """OutputSpec fields of every output, in declaration order."""
@@ -126,6 +126,37 @@ class DetectorSet:
             else:  # pragma: no cover - the registry admits no other kind
                 raise ModesimError.at(f"detector kind '{det.kind}' is not supported", det.pos)
 
+    def _segmented_grams(
+        self, det: Detector, st: PointState, amps: np.ndarray
+    ) -> dict[str, np.ndarray]:
+        """Gram matrices G_o[k, l] = a(f_k)^H K_o a(f_l) of every output o of a segmented
+        detector (qpd, bpd, pdtype=xsplit|ysplit), from the beat matrices of the beam at
+        its node (cached while that beam is unchanged)."""
+        from modesim.detectors import segmented
+
+        if st.trace is None:
+            raise ModesimError.at(
+                f"detector '{det.name}' needs the beam at {det.node}: the layout has no "
+                "gauss or cavity to trace from",
+                det.pos,
+                "add `gauss NAME NODE w0=... z=...` or a `cavity`",
+            )
+        geometry = segmented.geometry_for(det)
+        node = det.node
+        bm = segmented.beat_matrices_for_beam(
+            geometry,
+            st.trace.qx[node],
+            st.trace.qy[node],
+            st.model.lambda0,
+            self.modes,
+            st.trace.nr[node],
+        )
+        # Per segment first (S of them), then the fixed output combinations.
+        ka = np.einsum("sij,fj->sfi", bm.segments, amps)
+        g_seg = np.einsum("ki,sli->skl", amps.conj(), ka)
+        g_out = np.tensordot(bm.weights, g_seg, axes=1)
+        return dict(zip(bm.output_names, g_out, strict=True))
+
     def evaluate(self, st: PointState) -> dict[str, Any]:
         """Every output value at the solved point ``st``."""
         out: dict[str, Any] = {}
@@ -153,21 +184,15 @@ class DetectorSet:
                     amps[fi].copy() if fi is not None else np.zeros(len(self.modes), complex)
                 )
             elif det.kind in ("pd", "pd1", "pd2"):
-                pdtype = det.params.get("pdtype")
-                beat = None
-                if pdtype not in (None, "single"):
-                    from modesim.detectors import segmented
-
-                    beat = segmented.split_matrix(pdtype, self.modes, st.trace, det)
-                out[det.name] = power.photodiode_output(amps, offsets, beat, _demod(det))
+                if det.params.get("pdtype") in (None, "single"):
+                    out[det.name] = power.photodiode_output(amps, offsets, None, _demod(det))
+                else:
+                    grams = self._segmented_grams(det, st, amps)
+                    out[det.name] = power.output_from_gram(grams["split"], offsets, _demod(det))
             elif det.kind in ("qpd", "bpd"):
-                from modesim.detectors import segmented
-
-                mats = segmented.detector_matrices(det, self.modes, st.trace)
-                for name, beat in mats.items():
-                    out[f"{det.name}.{name}"] = power.photodiode_output(
-                        amps, offsets, beat, _demod(det)
-                    )
+                grams = self._segmented_grams(det, st, amps)
+                for name, g in grams.items():
+                    out[f"{det.name}.{name}"] = power.output_from_gram(g, offsets, _demod(det))
         return out
 
 

@@ -67,18 +67,16 @@ def demodulate_twice(
     return with_phase(complex(z), phase2)
 
 
-def photodiode_output(
-    amplitudes: np.ndarray,
+def output_from_gram(
+    g: np.ndarray,
     offsets: np.ndarray,
-    beat: np.ndarray | None,
     demod: tuple[tuple[float, float | None], ...],
 ) -> complex | float:
-    """The output of a (possibly segmented) photodiode.
+    """A photodiode's output from its Gram matrix ``g`` (see module docstring).
 
     ``demod`` is () for DC, ((f, phase),) for one demodulation, ((f1, p1), (f2, p2)) for
     two (phases in degrees, the last may be None for a complex output).
     """
-    g = gram(amplitudes, beat)
     if not demod:
         return dc_power(g)
     if len(demod) == 1:
@@ -86,3 +84,14 @@ def photodiode_output(
         return with_phase(demodulate(g, offsets, f), phase)
     (f1, p1), (f2, p2) = demod
     return demodulate_twice(g, offsets, f1, 0.0 if p1 is None else p1, f2, p2)
+
+
+def photodiode_output(
+    amplitudes: np.ndarray,
+    offsets: np.ndarray,
+    beat: np.ndarray | None,
+    demod: tuple[tuple[float, float | None], ...],
+) -> complex | float:
+    """The output of a photodiode with beat matrix ``beat`` (None: a plain diode) for the
+    amplitudes (F, N) at offsets (F,); ``demod`` as in :func:`output_from_gram`."""
+    return output_from_gram(gram(amplitudes, beat), offsets, demod)

@@ -196,7 +196,14 @@ def test_split_photodiodes_on_misaligned_reflection(xcheck, maxtem):
     # the split signals are not trivially zero here
     for name in ("Px", "Py", "Xi", "Xq", "Yi"):
         assert abs(fin[name]) > 1e-5 * fin.power, name
-    xcheck.assert_outputs_match(ms, fin)
+    single = [n for n in fin.values if n not in ("X2", "X2c")]
+    xcheck.assert_outputs_match(ms, fin, names=single)
+    # FINESSE 3.0.2 conjugates the complex output of a *split* pd2 (its plain pd2 agrees
+    # with the time average, docs/conventions.md section 6): modesim's split pd2 is the
+    # time average (test_split_pd2_is_the_time_average), FINESSE's its conjugate.
+    z_ms, z_fin = complex(ms["X2c"]), complex(fin["X2c"])
+    assert abs(z_fin - z_ms.conjugate()) <= 1e-9 * abs(z_ms) + 1e-15
+    assert abs(z_fin - z_ms) > 1e-3 * abs(z_ms)
 
 
 # ------------------------------------- backward beams with asymmetric tracing

@@ -31,6 +31,8 @@ from typing import Any
 
 import numpy as np
 
+# The properties each detector accepts are declared once, with the detector.
+from modesim.elements.detectors import BEAM_PROPERTIES, CAVITY_PROPERTIES
 from modesim.errors import ModesimError, did_you_mean
 from modesim.model.core import Detector, Model
 from modesim.trace import abcd, gaussian
@@ -48,25 +50,6 @@ __all__ = [
     "mode_mismatch",
     "output_units",
 ]
-
-BEAM_PROPERTIES = ("w", "w0", "z", "zr", "gouy", "div", "rc", "s", "q")
-CAVITY_PROPERTIES = (
-    "length",
-    "l",
-    "loss",
-    "finesse",
-    "fsr",
-    "fwhm",
-    "pole",
-    "tau",
-    "abcd",
-    "g",
-    "stability",
-    "gouy",
-    "modesep",
-    "resolution",
-    *BEAM_PROPERTIES,
-)
 
 
 def beam_property(q: complex | np.ndarray, prop: str, lambda0: float, nr: float = 1.0) -> Any:

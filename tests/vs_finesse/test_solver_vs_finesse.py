@@ -261,3 +261,16 @@ def test_backward_beam_gets_its_own_gouy_phase(xcheck):
     # the reflected beam really is in a basis of its own (not -conj of the input beam)
     assert abs(complex(ms_asym["qa"]) + np.conj(complex(ms_asym["qf"]))) > 1e-3
     assert abs(_backward_gouy_error(ms_asym)) < 1e-12
+
+
+# ------------------------------------------ more topologies: ring cavity, Michelson
+@pytest.mark.parametrize("maxtem", [2, 6])
+@pytest.mark.parametrize("name", ["ring_cavity", "michelson"])
+def test_other_topologies(xcheck, name, maxtem):
+    """A triangular ring cavity (three beamsplitters, odd number of reflections per round
+    trip, a curved and tilted mirror, EOM of order 2) and a Michelson with misaligned
+    curved end mirrors, an astigmatic input beam, a lens and a split diode."""
+    text = xcheck.layout_text(name)
+    fin = xcheck.run_finesse(text, maxtem=maxtem)
+    ms = xcheck.run_modesim(text, maxtem=maxtem)
+    xcheck.assert_outputs_match(ms, fin)

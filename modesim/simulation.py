@@ -8,6 +8,7 @@ topology, coupling matrices per (q, q', tilt), detector beat matrices per beam.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -73,6 +74,15 @@ class Simulation:
         self.modal = selection.kind != "off"
         self.modes = make_modes(selection) if self.modal else np.array([[0, 0]])
         self.parity = np.where(self.modes[:, 0] % 2 == 1, -1.0, 1.0)
+        modelled = {(int(n), int(m)) for n, m in self.modes}
+        for t in model.tem:
+            if (t.n, t.m) not in modelled and t.factor:
+                # FINESSE 3 drops such content too (and shares P among the rest); say so.
+                warnings.warn(
+                    f"tem({t.laser}, {t.n}, {t.m}, ...): mode HG{t.n}{t.m} is not modelled "
+                    f"and is left out of the laser's output; raise maxtem to include it",
+                    stacklevel=2,
+                )
         self._structures: dict[tuple, Structure] = {}
         # Caches of what does not change between sweep points (see the methods).
         self._trace_cache: tuple[tuple, BeamTrace] | None = None

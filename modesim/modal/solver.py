@@ -366,20 +366,22 @@ def laser_vector(
     a(n, m) = sqrt(P c_nm / sum c) exp(i (phase + phase_nm)) exp(i (n psi_x + m psi_y))
 
     with ``tem`` mapping (n, m) -> (relative power c_nm, phase_nm in degrees); HG00
-    defaults to (1, 0) and every other mode to 0. ``gouy_xy`` is the Gouy phase (rad) of
+    defaults to (1, 0) and every other mode to 0; the sum runs over the modelled modes
+    only (content in other modes is dropped). ``gouy_xy`` is the Gouy phase (rad) of
     the traced beam at the laser's output node (None for a plane-wave model).
     """
     content = {(0, 0): (1.0, 0.0)}
     content.update(tem)
     index = {(int(n), int(m)): i for i, (n, m) in enumerate(modes)}
+    # As FINESSE 3: content in modes that are not modelled is dropped, and the power P
+    # is shared among the modelled ones.
+    content = {nm: v for nm, v in content.items() if nm in index}
     total = sum(c for c, _ in content.values())
     vec = np.zeros(len(modes), dtype=complex)
     if total <= 0:
         return vec
     for (n, m), (c, ph) in content.items():
-        i = index.get((n, m))
-        if i is None:
-            continue
+        i = index[(n, m)]
         vec[i] = np.sqrt(power * c / total) * np.exp(1j * np.deg2rad(phase_deg + ph))
     if gouy_xy is not None:
         vec *= np.exp(1j * (modes[:, 0] * gouy_xy[0] + modes[:, 1] * gouy_xy[1]))

@@ -205,6 +205,7 @@ def evaluate(
     checkpoint: Callable[[Result], None] | None = None,
     checkpoint_interval: float = 1.0,
     with_state: bool = False,
+    stop: StopRequest | None = None,
 ) -> Result:
     """Compute ``job`` through ``executor`` (in-process by default), skipping the
     points ``previous`` (an unfinished result of the same job) already holds.
@@ -213,6 +214,7 @@ def evaluate(
     given, receives the partial result at the start, every ``checkpoint_interval``
     seconds or so (after every chunk if it is <= 0), when the run is interrupted or
     fails (before the exception propagates), and the complete result at the end.
+    ``stop`` (from :func:`interrupt_on_signals`) is checked after every chunk.
     Returns the complete result.
     """
     executor = executor if executor is not None else InProcessExecutor()
@@ -230,10 +232,14 @@ def evaluate(
         if progress is not None:
             progress(acc.n_done, total)
         try:
+            if stop is not None:
+                stop.check()
             for res in executor.run(pending):
                 acc.add(res)
                 if progress is not None:
                     progress(acc.n_done, total)
+                if stop is not None:
+                    stop.check()
                 if acc.n_done < total and writer.due():  # the end is written below
                     writer.write(acc.result(with_state))
         except BaseException:
@@ -270,23 +276,43 @@ class _Checkpointer:
         self.cost = self.last - t0
 
 
+@dataclass
+class StopRequest:
+    """Set by a signal handler: the number of the signal that asked the run to stop."""
+
+    signum: int | None = None
+
+    def check(self) -> None:
+        """Raise :class:`Interrupted` if a stop was requested."""
+        if self.signum is not None:
+            raise Interrupted(self.signum)
+
+
 @contextmanager
-def interrupt_on_sigterm() -> Iterator[None]:
-    """Within the block, SIGTERM raises :class:`Interrupted` (like Ctrl-C raises
-    KeyboardInterrupt), so that a terminated sweep saves its progress. No-op outside
-    the main thread (signal handlers can only be set there)."""
+def interrupt_on_signals() -> Iterator[StopRequest]:
+    """Within the block, SIGINT (Ctrl-C) and SIGTERM request a stop that the sweep loop
+    honours after the chunk in hand (saving a checkpoint first); a second signal stops
+    at once. The handler only records the signal: an exception raised from a signal
+    handler can land inside a finaliser, where Python ignores it and the sweep would
+    run on. Outside the main thread (where handlers cannot be set) Ctrl-C keeps its
+    default behaviour."""
+    stop = StopRequest()
     if threading.current_thread() is not threading.main_thread():
-        yield
+        yield stop
         return
 
     def handler(signum: int, frame: Any) -> None:
-        raise Interrupted(signum)
+        if stop.signum is not None:
+            raise Interrupted(signum)
+        stop.signum = signum
 
-    old = signal.signal(signal.SIGTERM, handler)
+    old_int = signal.signal(signal.SIGINT, handler)
+    old_term = signal.signal(signal.SIGTERM, handler)
     try:
-        yield
+        yield stop
     finally:
-        signal.signal(signal.SIGTERM, old)
+        signal.signal(signal.SIGINT, old_int)
+        signal.signal(signal.SIGTERM, old_term)
 
 
 def run_job(
@@ -322,7 +348,7 @@ def run_job(
     def save(result: Result) -> None:
         write_result(result, out, overwrite=True)
 
-    with interrupt_on_sigterm():
+    with interrupt_on_signals() as stop:
         return evaluate(
             job,
             executor,
@@ -331,6 +357,7 @@ def run_job(
             checkpoint=save,
             checkpoint_interval=checkpoint_interval,
             with_state=True,
+            stop=stop,
         )
 
 
@@ -384,9 +411,10 @@ def pending_points(result: Result) -> int:
 
 __all__: Sequence[str] = (
     "Interrupted",
+    "StopRequest",
     "SweepJob",
     "evaluate",
-    "interrupt_on_sigterm",
+    "interrupt_on_signals",
     "job_meta",
     "pending_points",
     "run_job",

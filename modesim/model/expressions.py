@@ -18,7 +18,17 @@ from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 from modesim.errors import Diagnostic, SourcePos
-from modesim.language.syntax import Array, Binary, Call, Expr, Name, Number, String, Unary
+from modesim.language.syntax import (
+    Array,
+    Binary,
+    Call,
+    Expr,
+    Name,
+    Number,
+    String,
+    Unary,
+    walk,
+)
 
 #: Speed of light in vacuum (m/s), exact.
 C0 = 299_792_458.0
@@ -207,22 +217,7 @@ def evaluate(expr: Expr, resolve: Callable[[Name], Any]) -> Any:
 
 def references(expr: Expr) -> list[Name]:
     """Every non-constant name in ``expr`` (each occurrence, in order)."""
-    out: list[Name] = []
-    stack = [expr]
-    while stack:
-        e = stack.pop()
-        if isinstance(e, Name):
-            if e.name not in CONSTANTS:
-                out.append(e)
-        elif isinstance(e, Binary):
-            stack.extend((e.right, e.left))
-        elif isinstance(e, Unary):
-            stack.append(e.operand)
-        elif isinstance(e, Call):
-            stack.extend(reversed(e.args))
-        elif isinstance(e, Array):
-            stack.extend(reversed(e.items))
-    return out
+    return [e for e in walk(expr) if isinstance(e, Name) and e.name not in CONSTANTS]
 
 
 def dependency_order(

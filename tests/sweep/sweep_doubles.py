@@ -13,31 +13,22 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from modesim.errors import ModesimError
 from modesim.results import Axis, AxisParam
+from modesim.simulation import OutputSpec
 from modesim.sweep.engine import SweepJob, job_meta
 from modesim.sweep.grid import Grid
 
 NOMINAL = {"a.x": 1.0, "b.y": 2.0, "v": 0.5}
 
 
-@dataclass(frozen=True)
-class Spec:
-    """Same attributes as modesim.simulation.OutputSpec."""
-
-    name: str
-    detector: str
-    kind: str
-    node: str | None
-    units: str
-    dtype: str
-    shape: tuple[int, ...] = ()
-    attrs: dict = field(default_factory=dict)
+# The double describes its outputs with the real OutputSpec.
+Spec = OutputSpec
 
 
 def expected(x: Any, y: Any, v: Any) -> dict[str, np.ndarray]:

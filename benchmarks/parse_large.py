@@ -20,7 +20,7 @@ def make_layout(n_lines: int) -> str:
     i = 0
     prev = ("laser", "p1")
     while len(out) < n_lines - 2:
-        m, f = f"m{i}", f"f{i}"
+        m, f = f"m{i}", f"lens{i}"
         out.append(f"m {m} R=0.9-{i % 7}*1m T=1-{m}.R-10u Rc=[{2 + i % 5}.5, 3.25] phi={i % 90}")
         out.append(f"s s{i}a {prev[0]}.{prev[1]} {m}.p1 L=L0*(1+{i % 3}) nr=1")
         out.append(f"lens {f} f=abs(-{1 + i % 4}.2)")
@@ -37,6 +37,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--lines", type=int, default=5000)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--baseline-lines", type=int, default=300)
     args = ap.parse_args()
 
     from modesim.language.parser import _lark, parse_script
@@ -72,6 +73,30 @@ def main() -> None:
     print(f"  build:                          {best_build * 1e3:8.1f} ms")
     print(f"  parse + build:                  {(best_parse + best_build) * 1e3:8.1f} ms")
     print(f"  one override (L0, all spaces):  {t_override * 1e3:8.1f} ms")
+
+    # Baseline: FINESSE 3 parsing and building the same kind of layout, when importable.
+    # Its parser is far slower (about 470 s for the 5,000 lines here, 2026-12-12), so
+    # both are timed on a smaller layout of --baseline-lines lines.
+    try:
+        import finesse
+    except ImportError:
+        print("baseline: finesse not importable")
+        return
+    import warnings
+
+    small = make_layout(args.baseline_lines)
+    t0 = time.process_time()
+    build_model(parse_script(small, "small.kat"), small, "small.kat")
+    t_ms = time.process_time() - t0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        t0 = time.process_time()
+        finesse.Model().parse(small)
+        t_finesse = time.process_time() - t0
+    print(
+        f"baseline, {args.baseline_lines} lines: modesim {t_ms * 1e3:.1f} ms, "
+        f"FINESSE 3 {t_finesse * 1e3:.1f} ms, ratio {t_finesse / t_ms:.1f}"
+    )
 
 
 if __name__ == "__main__":

@@ -1813,8 +1813,12 @@ def parameter_unit(model: Model, target: str) -> str:
         key = program.slot_key(target)
         if key is None:
             raise _unknown(target, list(program.slots))
-        spec = program.slots[key].param
-        return spec.unit if spec is not None else ""
+        slot = program.slots[key]
+        for e in program.entries:
+            # A var states its own units (var D 0.001 units="1/m").
+            if e.name == slot.owner and e.spec.category == "variable":
+                return str(e.struct.get("units") or "")
+        return slot.param.unit if slot.param is not None else ""
     if target in model.variables:
         return ""
     if target == "lambda0":

@@ -110,3 +110,14 @@ def test_non_numeric_override_is_an_error(model):
     with pytest.raises(ModesimError) as info:
         model.with_overrides({"Lc": "abc"})
     assert "is not a number" in info.value.diagnostics[0].message
+
+
+def test_parameter_units_come_from_the_declarations_and_var_units():
+    from modesim.api import parse
+
+    m = parse('var D 0.001 units="1/m"\nvar E 2\nl L0 P=E\nm M1 phi=3\n')
+    assert m.parameter_unit("D") == "1/m"
+    assert m.parameter_unit("E") == ""
+    assert m.parameter_unit("L0.P") == "W"
+    assert m.parameter_unit("M1.phi") == "deg"
+    assert m.parameter_value("M1.phi") == 3

@@ -271,20 +271,19 @@ class Simulation:
 
     def compute(self, points: Sequence[Mapping[str, Any]]) -> dict[str, np.ndarray]:
         """Every output at each point: name -> array (len(points), *shape); plus
-        ``trace/<node>/qx`` and ``trace/<node>/qy`` for the detector nodes."""
-        out: dict[str, np.ndarray] = {}
-        for spec in self.outputs:
-            out[spec.name] = np.zeros((len(points), *spec.shape), dtype=spec.dtype)
-        for node in self.trace_nodes:
-            out[f"trace/{node}/qx"] = np.full(len(points), np.nan + 0j)
-            out[f"trace/{node}/qy"] = np.full(len(points), np.nan + 0j)
+        ``trace/<node>/qx`` and ``trace/<node>/qy`` for the detector nodes. The points
+        are solved one by one (reusing what they share); the detectors' quadratic forms
+        are then evaluated for all points at once."""
+        records = []
+        qs = {node: np.full((len(points), 2), np.nan + 0j) for node in self.trace_nodes}
         for i, p in enumerate(points):
             st = self.state(p)
-            values = self.detectors.evaluate(st)
-            for spec in self.outputs:
-                out[spec.name][i] = values[spec.name]
+            records.append(self.detectors.collect(st))
             if st.trace is not None:
                 for node in self.trace_nodes:
-                    out[f"trace/{node}/qx"][i] = st.trace.qx[node]
-                    out[f"trace/{node}/qy"][i] = st.trace.qy[node]
+                    qs[node][i] = (st.trace.qx[node], st.trace.qy[node])
+        out = self.detectors.finish(records)
+        for node, q in qs.items():
+            out[f"trace/{node}/qx"] = q[:, 0].copy()
+            out[f"trace/{node}/qy"] = q[:, 1].copy()
         return out

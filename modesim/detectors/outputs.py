@@ -10,7 +10,8 @@ module only names the outputs and routes the fields.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -126,74 +127,124 @@ class DetectorSet:
             else:  # pragma: no cover - the registry admits no other kind
                 raise ModesimError.at(f"detector kind '{det.kind}' is not supported", det.pos)
 
-    def _segmented_grams(
-        self, det: Detector, st: PointState, amps: np.ndarray
-    ) -> dict[str, np.ndarray]:
-        """Gram matrices G_o[k, l] = a(f_k)^H K_o a(f_l) of every output o of a segmented
-        detector (qpd, bpd, pdtype=xsplit|ysplit), from the beat matrices of the beam at
-        its node (cached while that beam is unchanged)."""
-        from modesim.detectors import segmented
+    # ------------------------------------------------------------------ evaluation
+    def collect(self, st: PointState) -> PointRecord:
+        """What the detectors need from one solved point: the amplitudes at their
+        nodes, the beams there, the point's detector parameters (a sweep may change a
+        demodulation phase) and the trace-only outputs, computed at once."""
+        from modesim.detectors import beam_properties
 
-        if st.trace is None:
-            raise ModesimError.at(
-                f"detector '{det.name}' needs the beam at {det.node}: the layout has no "
-                "gauss or cavity to trace from",
-                det.pos,
-                "add `gauss NAME NODE w0=... z=...` or a `cavity`",
-            )
-        geometry = segmented.geometry_for(det)
-        node = det.node
-        bm = segmented.beat_matrices_for_beam(
-            geometry,
-            st.trace.qx[node],
-            st.trace.qy[node],
-            st.model.lambda0,
-            self.modes,
-            st.trace.nr[node],
+        amps: dict[str, np.ndarray] = {}
+        beams: dict[str, tuple] = {}
+        beam_values: dict[str, Any] = {}
+        for det in st.model.detectors.values():
+            if det.kind in BEAM_KINDS:
+                beam_values[det.name] = beam_properties.evaluate(det, st.model, st.trace)
+                continue
+            if det.node not in amps:
+                amps[det.node] = st.fields.at_node(det.node)
+            if _is_segmented(det) and det.node not in beams:
+                if st.trace is None:
+                    raise ModesimError.at(
+                        f"detector '{det.name}' needs the beam at {det.node}: the layout "
+                        "has no gauss or cavity to trace from",
+                        det.pos,
+                        "add `gauss NAME NODE w0=... z=...` or a `cavity`",
+                    )
+                t = st.trace
+                beams[det.node] = (t.qx[det.node], t.qy[det.node], t.nr[det.node])
+        return PointRecord(
+            st.offsets, amps, beams, dict(st.model.detectors), beam_values, st.model.lambda0
         )
-        # Per segment first (S of them), then the fixed output combinations.
-        ka = np.einsum("sij,fj->sfi", bm.segments, amps)
-        g_seg = np.einsum("ki,sli->skl", amps.conj(), ka)
-        g_out = np.tensordot(bm.weights, g_seg, axes=1)
-        return dict(zip(bm.output_names, g_out, strict=True))
+
+    def finish(self, records: Sequence[PointRecord]) -> dict[str, np.ndarray]:
+        """Every output over the points of ``records``: name -> array (P, *shape).
+
+        The quadratic forms of the photodiodes are evaluated for all points at once,
+        grouped by what they share (frequencies, demodulation, the beam at a segmented
+        diode, whose beat matrices come from a cache)."""
+        n = len(records)
+        out: dict[str, np.ndarray] = {}
+        for spec in self.specs():
+            out[spec["name"]] = np.zeros((n, *spec.get("shape", ())), dtype=spec["dtype"])
+        for name, det0 in self.model.detectors.items():
+            if det0.kind in BEAM_KINDS:
+                for i, rec in enumerate(records):
+                    out[name][i] = rec.beam_values[name]
+            elif det0.kind in ("ad", "fd"):
+                for i, rec in enumerate(records):
+                    out[name][i] = self._amplitude(rec.detectors[name], rec)
+            else:
+                self._photodiode(det0, records, out)
+        return out
 
     def evaluate(self, st: PointState) -> dict[str, Any]:
         """Every output value at the solved point ``st``."""
-        out: dict[str, Any] = {}
-        offsets = st.offsets
-        for det in st.model.detectors.values():
-            if det.kind in BEAM_KINDS:
-                from modesim.detectors import beam_properties
+        values = self.finish([self.collect(st)])
+        return {k: (v[0].item() if v[0].ndim == 0 else v[0]) for k, v in values.items()}
 
-                out[det.name] = beam_properties.evaluate(det, st.model, st.trace)
+    def _amplitude(self, det: Detector, rec: PointRecord) -> Any:
+        a_all = rec.amps[det.node]
+        fi = _frequency_index(rec.offsets, float(det.params["f"]))
+        a = a_all[fi] if fi is not None else np.zeros(len(self.modes), complex)
+        if det.kind == "fd":
+            return a
+        if det.params.get("n") is None:
+            # FINESSE 3: the root of the summed power, with the phase of the summed field.
+            return np.sqrt(np.sum(np.abs(a) ** 2)) * np.exp(1j * np.angle(np.sum(a)))
+        return a[self._mode_index[(int(det.params["n"]), int(det.params["m"]))]]
+
+    def _photodiode(self, det0: Detector, records: Sequence[PointRecord], out) -> None:
+        """pd/pd1/pd2 (plain or split), qpd and bpd over all points, in groups."""
+        from modesim.detectors import segmented
+
+        segmented_kind = _is_segmented(det0)
+        groups: dict[tuple, list[int]] = {}
+        for i, rec in enumerate(records):
+            det = rec.detectors[det0.name]
+            key = (rec.offsets.tobytes(), _demod(det))
+            if segmented_kind:
+                key += (rec.beams[det.node], segmented.geometry_for(det), rec.lambda0)
+            groups.setdefault(key, []).append(i)
+        for key, idx in groups.items():
+            first = records[idx[0]]
+            det = first.detectors[det0.name]
+            demod = key[1]
+            amps = np.stack([records[i].amps[det.node] for i in idx])  # (P, F, N)
+            if not segmented_kind:
+                values = power.photodiode_output(amps, first.offsets, None, demod)
+                out[det0.name][idx] = values
                 continue
-            amps = st.fields.at_node(det.node)
-            if det.kind == "ad":
-                fi = _frequency_index(offsets, float(det.params["f"]))
-                a = amps[fi] if fi is not None else np.zeros(len(self.modes), complex)
-                if det.params.get("n") is None:
-                    total = np.sum(a)
-                    mag = np.sqrt(np.sum(np.abs(a) ** 2))
-                    out[det.name] = complex(mag * np.exp(1j * np.angle(total)))
-                else:
-                    key = (int(det.params["n"]), int(det.params["m"]))
-                    out[det.name] = complex(a[self._mode_index[key]])
-            elif det.kind == "fd":
-                fi = _frequency_index(offsets, float(det.params["f"]))
-                out[det.name] = (
-                    amps[fi].copy() if fi is not None else np.zeros(len(self.modes), complex)
-                )
-            elif det.kind in ("pd", "pd1", "pd2"):
-                if det.params.get("pdtype") in (None, "single"):
-                    out[det.name] = power.photodiode_output(amps, offsets, None, _demod(det))
-                else:
-                    grams = self._segmented_grams(det, st, amps)
-                    out[det.name] = power.output_from_gram(grams["split"], offsets, _demod(det))
-            elif det.kind in ("qpd", "bpd"):
-                grams = self._segmented_grams(det, st, amps)
-                for name, g in grams.items():
-                    out[f"{det.name}.{name}"] = power.output_from_gram(g, offsets, _demod(det))
-        return out
+            qx, qy, nr = first.beams[det.node]
+            bm = segmented.beat_matrices_for_beam(
+                segmented.geometry_for(det), qx, qy, first.lambda0, self.modes, nr
+            )
+            # Per segment first (S of them), then the fixed output combinations.
+            ka = np.einsum("sij,pfj->psfi", bm.segments, amps)
+            g_seg = np.einsum("pki,psli->pskl", amps.conj(), ka)
+            g_out = np.einsum("os,pskl->pokl", bm.weights, g_seg)
+            values = power.output_from_gram(g_out, first.offsets, demod)  # (P, O)
+            if det0.kind in ("pd", "pd1", "pd2"):
+                out[det0.name][idx] = values[:, bm.output_names.index(bm.primary)]
+            else:
+                for o, name in enumerate(bm.output_names):
+                    out[f"{det0.name}.{name}"][idx] = values[:, o]
+
+
+@dataclass(frozen=True)
+class PointRecord:
+    """The detector inputs of one solved point (see :meth:`DetectorSet.collect`)."""
+
+    offsets: np.ndarray
+    amps: Mapping[str, np.ndarray]
+    beams: Mapping[str, tuple[complex, complex, float]]
+    detectors: Mapping[str, Detector]
+    beam_values: Mapping[str, Any]
+    lambda0: float
+
+
+def _is_segmented(det: Detector) -> bool:
+    return det.kind in ("qpd", "bpd") or det.params.get("pdtype") not in (None, "single")
 
 
 def _frequency_index(offsets: np.ndarray, f: float) -> int | None:

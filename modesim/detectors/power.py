@@ -15,6 +15,9 @@ and (docs/conventions.md section 6, verified against FINESSE 3.0.2):
   C is the time average of P(t) cos(2 pi f t + phase) written as a phasor (no factor 2).
 - two demodulations:  Z = (C(f1 + f2) e^{-i p1} + C(f2 - f1) e^{+i p1}) / 2, output
   Re(Z e^{-i p2}), or complex Z when p2 is None.
+
+Every function works on stacks: leading axes (sweep points, segments) broadcast, the
+last two axes of a Gram matrix are the frequencies.
 """
 
 from __future__ import annotations
@@ -23,31 +26,36 @@ import numpy as np
 
 from modesim.modal.frequencies import FREQ_TOL
 
+#: A demodulation chain: () for DC, ((f, phase),) or ((f1, p1), (f2, p2)); the last
+#: phase may be None (complex output).
+Demod = tuple[tuple[float, float | None], ...]
+
 
 def gram(amplitudes: np.ndarray, beat: np.ndarray | None = None) -> np.ndarray:
-    """G[k, l] = a_k^H K a_l for amplitudes (F, N) and beat matrix K (N, N) or None (= I)."""
+    """G[..., k, l] = a_k^H K a_l for amplitudes (..., F, N) and a beat matrix K (N, N)
+    or None (the identity, a plain photodiode)."""
     a = np.asarray(amplitudes)
     ka = a if beat is None else a @ np.asarray(beat).T
-    return a.conj() @ ka.T
+    return np.einsum("...ki,...li->...kl", a.conj(), ka)
 
 
-def dc_power(g: np.ndarray) -> float:
-    """Sum of the diagonal of the Gram matrix (W); real for a Hermitian K."""
-    return float(np.real(np.trace(g)))
+def dc_power(g: np.ndarray) -> np.ndarray:
+    """Trace of the Gram matrices (W); real for a Hermitian K."""
+    return np.real(np.trace(g, axis1=-2, axis2=-1))
 
 
-def demodulate(g: np.ndarray, offsets: np.ndarray, f: float) -> complex:
-    """C(f) = sum over (k, l) with f_l - f_k = f of G[k, l] (W)."""
+def demodulate(g: np.ndarray, offsets: np.ndarray, f: float) -> np.ndarray:
+    """C(f) = sum over (k, l) with f_l - f_k = f of G[..., k, l] (W)."""
     diff = offsets[None, :] - offsets[:, None]
     mask = np.abs(diff - f) <= FREQ_TOL
-    return complex(np.sum(g[mask]))
+    return np.sum(g[..., mask], axis=-1)
 
 
-def with_phase(c: complex, phase_deg: float | None) -> complex | float:
+def with_phase(c: np.ndarray, phase_deg: float | None) -> np.ndarray:
     """Re(c e^{-i phase}) for a given phase (deg), else c itself."""
     if phase_deg is None:
         return c
-    return float(np.real(c * np.exp(-1j * np.deg2rad(phase_deg))))
+    return np.real(c * np.exp(-1j * np.deg2rad(phase_deg)))
 
 
 def demodulate_twice(
@@ -57,26 +65,18 @@ def demodulate_twice(
     phase1: float,
     f2: float,
     phase2: float | None,
-) -> complex | float:
+) -> np.ndarray:
     """Z = (C(f1 + f2) e^{-i p1} + C(f2 - f1) e^{+i p1}) / 2, then :func:`with_phase`."""
     p1 = np.deg2rad(phase1)
     z = 0.5 * (
         demodulate(g, offsets, f1 + f2) * np.exp(-1j * p1)
         + demodulate(g, offsets, f2 - f1) * np.exp(1j * p1)
     )
-    return with_phase(complex(z), phase2)
+    return with_phase(z, phase2)
 
 
-def output_from_gram(
-    g: np.ndarray,
-    offsets: np.ndarray,
-    demod: tuple[tuple[float, float | None], ...],
-) -> complex | float:
-    """A photodiode's output from its Gram matrix ``g`` (see module docstring).
-
-    ``demod`` is () for DC, ((f, phase),) for one demodulation, ((f1, p1), (f2, p2)) for
-    two (phases in degrees, the last may be None for a complex output).
-    """
+def output_from_gram(g: np.ndarray, offsets: np.ndarray, demod: Demod) -> np.ndarray:
+    """A photodiode's output from its Gram matrices ``g`` (..., F, F) (module docstring)."""
     if not demod:
         return dc_power(g)
     if len(demod) == 1:
@@ -90,8 +90,8 @@ def photodiode_output(
     amplitudes: np.ndarray,
     offsets: np.ndarray,
     beat: np.ndarray | None,
-    demod: tuple[tuple[float, float | None], ...],
-) -> complex | float:
+    demod: Demod,
+) -> np.ndarray:
     """The output of a photodiode with beat matrix ``beat`` (None: a plain diode) for the
-    amplitudes (F, N) at offsets (F,); ``demod`` as in :func:`output_from_gram`."""
+    amplitudes (..., F, N) at offsets (F,)."""
     return output_from_gram(gram(amplitudes, beat), offsets, demod)

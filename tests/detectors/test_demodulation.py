@@ -22,7 +22,18 @@ def test_split_pd2_is_the_time_average():
     st = sim.state()
     det = st.model.detectors["X2c"]
     amps = st.fields.at_node("D.p1.i")
-    g = sim.detectors._segmented_grams(det, st, amps)["split"]
+    from modesim.detectors import power, segmented
+
+    node = det.node
+    bm = segmented.beat_matrices_for_beam(
+        segmented.geometry_for(det),
+        st.trace.qx[node],
+        st.trace.qy[node],
+        st.model.lambda0,
+        sim.modes,
+        st.trace.nr[node],
+    )
+    g = power.gram(amps, bm.matrix("split"))
     f = st.offsets
     t = np.arange(64) / 64 / 9e6
     phase = np.exp(2j * np.pi * (f[None, :, None] - f[None, None, :]) * t[:, None, None])

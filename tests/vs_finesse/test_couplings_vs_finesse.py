@@ -7,7 +7,7 @@ reflection of a mirror) and, with ``phase_config(zero_k00=True)``, removes the p
 K[00, 00]: :func:`to_finesse_convention` reproduces these. Only FINESSE's results are
 used (it is AGPL; none of its code is).
 
-Skipped when finesse is not importable; run with /tmp/fenv/bin/python -m pytest tests/vs_finesse.
+Skipped when finesse is not importable; see the README (Running the FINESSE cross-checks).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 The same layouts are built as modesim Models (tests/trace/trace_layouts.py) and written
 out as KatScript for FINESSE 3, so the comparison does not depend on modesim's parser.
-Skipped when finesse is not importable; run with /tmp/fenv/bin/python -m pytest tests/vs_finesse.
+Skipped when finesse is not importable; see the README (Running the FINESSE cross-checks).
 """
 
 from __future__ import annotations

@@ -6,8 +6,6 @@ bit, a progress bar only on terminals."""
 from __future__ import annotations
 
 import os
-import pty
-import select
 import signal
 import subprocess
 import sys
@@ -347,38 +345,25 @@ def test_ctrl_c_saves_the_sweep_and_says_how_to_continue(work):
     assert not read_result(out).complete
 
 
-def _run_on_terminal(args: list[str]) -> tuple[str, str]:
+def _run_on_terminal(on_terminal, args: list[str]) -> tuple[str, str]:
     """Run the CLI with stderr on a pseudo-terminal; (terminal text, stdout)."""
-    master, slave = pty.openpty()
-    proc = _cli(args, stdout=subprocess.PIPE, stderr=slave, env={"MODESIM_PROGRESS_DELAY": "0"})
-    os.close(slave)
-    chunks = []
-    while True:
-        ready, _, _ = select.select([master], [], [], 120)
-        if not ready:
-            break
-        try:
-            data = os.read(master, 4096)
-        except OSError:  # EIO: the child closed the terminal
-            break
-        if not data:
-            break
-        chunks.append(data)
-    os.close(master)
+    cmd = [sys.executable, "-c", "from modesim.cli import main; main()", *args]
+    env = dict(os.environ, PYTHONPATH=str(ROOT), MODESIM_PROGRESS_DELAY="0")
+    text, proc = on_terminal(cmd, stdout=subprocess.PIPE, env=env)
     stdout = proc.stdout.read().decode()
     assert proc.wait(timeout=120) == 0
-    return b"".join(chunks).decode(), stdout
+    return text, stdout
 
 
-def test_progress_bar_appears_on_a_terminal(work):
+def test_progress_bar_appears_on_a_terminal(work, on_terminal):
     # the bar's delay is set to 0 so that the test does not depend on how fast it runs
-    text, stdout = _run_on_terminal(["run", "cavity.kat"])
+    text, stdout = _run_on_terminal(on_terminal, ["run", "cavity.kat"])
     assert "\rrun [" in text and "21/21 100%" in text and "elapsed" in text
     assert "wrote cavity.h5 (21 points)" in stdout and "\r" not in stdout
 
 
-def test_quiet_hides_the_progress_bar_on_a_terminal(work):
-    text, stdout = _run_on_terminal(["run", "cavity.kat", "--quiet"])
+def test_quiet_hides_the_progress_bar_on_a_terminal(work, on_terminal):
+    text, stdout = _run_on_terminal(on_terminal, ["run", "cavity.kat", "--quiet"])
     assert text == "" and stdout == ""
 
 

@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import io
 import os
-import pty
-import select
 import subprocess
 import sys
 import textwrap
@@ -96,7 +94,7 @@ SCRIPT = textwrap.dedent(
 )
 
 
-def _run_script(tmp_path: Path, use_pty: bool) -> str:
+def _run_script(tmp_path: Path, use_pty: bool, on_terminal=None) -> str:
     script = tmp_path / "progress_script.py"
     script.write_text(SCRIPT)
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(HERE), str(ROOT)]))
@@ -106,28 +104,13 @@ def _run_script(tmp_path: Path, use_pty: bool) -> str:
         assert proc.returncode == 0, proc.stderr
         assert "finished" in proc.stdout
         return proc.stderr
-    master, slave = pty.openpty()
-    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=slave)
-    os.close(slave)
-    chunks = []
-    while True:
-        ready, _, _ = select.select([master], [], [], 60)
-        if not ready:
-            break
-        try:
-            data = os.read(master, 4096)
-        except OSError:  # EIO: the child closed the terminal
-            break
-        if not data:
-            break
-        chunks.append(data)
-    os.close(master)
+    text, proc = on_terminal(cmd, timeout=60, env=env, stdout=subprocess.PIPE)
     assert proc.wait(timeout=60) == 0
-    return b"".join(chunks).decode()
+    return text
 
 
-def test_bar_appears_on_a_terminal(tmp_path):
-    text = _run_script(tmp_path, use_pty=True)
+def test_bar_appears_on_a_terminal(tmp_path, on_terminal):
+    text = _run_script(tmp_path, use_pty=True, on_terminal=on_terminal)
     assert "\rsweep [" in text
     assert "ETA" in text
     assert "20/20 100%" in text

@@ -46,3 +46,73 @@ def element_spec(kind: str) -> ElementSpec | None:
 def command_spec(name: str) -> ElementSpec | None:
     """The declaration of command ``name`` ('xaxis'), or None."""
     return COMMAND_TABLE.get(name)
+
+
+#: FINESSE 3 KatScript names that modesim does not implement: a layout brought from
+#: FINESSE that uses one gets a clear "not supported" message instead of a misleading
+#: did-you-mean. (Quantum noise, signal simulations and control loops are outside
+#: modesim's steady-state carrier/RF-sideband scope.)
+FINESSE_UNSUPPORTED = frozenset(
+    {
+        "isolator",
+        "isol",
+        "squeezer",
+        "sq",
+        "optical_bandpass",
+        "obp",
+        "telescope",
+        "frequency_loss",
+        "readout_dc",
+        "readout_rf",
+        "fsig",
+        "signal_generator",
+        "sgen",
+        "dof",
+        "degree_of_freedom",
+        "lock",
+        "zpk",
+        "butter",
+        "cheby1",
+        "filter_zpk",
+        "wire",
+        "amplifier",
+        "pendulum",
+        "suspension_zpk",
+        "free_mass",
+        "ccd",
+        "ccdline",
+        "ccdpx",
+        "fcam",
+        "fline",
+        "fpx",
+        "qnoised",
+        "qshot",
+        "qnoised_sd",
+        "knmd",
+        "motion_detector",
+        "mathd",
+        "pd_astig",
+        "astigd",
+        "pdtypes",
+        "bhd",
+        "butterfly",
+        "sensitivity",
+        "beam_trace",
+        "propagate_beam",
+        "propagate_beam_astig",
+        "noxaxis_rf",
+        "xaxis_rf",
+        "run_fsig",
+        "maximize",
+        "minimize",
+        "change",
+        "series",
+        "parallel",
+        "for",
+        "plot",
+        "print",
+        "print_model",
+        "print_model_attr",
+        "debug",
+    }
+)

@@ -33,7 +33,13 @@ from typing import Any
 
 from modesim.elements.commands import ANALYSES
 from modesim.elements.components import SPACE
-from modesim.elements.registry import COMMAND_TABLE, ELEMENTS, command_spec, element_spec
+from modesim.elements.registry import (
+    COMMAND_TABLE,
+    ELEMENTS,
+    FINESSE_UNSUPPORTED,
+    command_spec,
+    element_spec,
+)
 from modesim.elements.spec import DOMAINS, ElementSpec, ParamSpec
 from modesim.errors import Diagnostic, ModesimError, SourcePos, did_you_mean
 from modesim.language._gc import gc_paused
@@ -343,6 +349,13 @@ class _Builder:
                         stmt.name_pos,
                         f"declare it as '{stmt.name} NAME args...'",
                     )
+                elif stmt.name in FINESSE_UNSUPPORTED:
+                    self.err(
+                        f"'{stmt.name}' is a FINESSE 3 command that modesim does not support",
+                        stmt.name_pos,
+                        "modesim computes the steady-state carrier and RF sidebands; remove "
+                        "the line (commands: " + ", ".join(COMMAND_TABLE) + ")",
+                    )
                 else:
                     self.err(
                         f"unknown command '{stmt.name}'",
@@ -384,6 +397,12 @@ class _Builder:
                     f"'{stmt.kind}' is a command, not an element",
                     stmt.kind_pos,
                     f"write it as '{stmt.kind}(...)' with its arguments in parentheses",
+                )
+            elif stmt.kind in FINESSE_UNSUPPORTED:
+                self.err(
+                    f"'{stmt.kind}' is a FINESSE 3 element that modesim does not support",
+                    stmt.kind_pos,
+                    "modesim's elements: " + ", ".join(s.name for s in _unique(ELEMENTS)),
                 )
             else:
                 self.err(

@@ -320,3 +320,18 @@ def test_a_mistake_does_not_cascade_into_its_dependents():
     # m2.R refers to a broken m1.R: only the root cause is reported.
     (d,) = [d for d in diagnostics("m m3 R=1/0 T=0\nm m4 R=m3.R T=0\n")]
     assert d == (5, 8, "division by zero")
+
+
+@pytest.mark.parametrize(
+    ("line", "what"),
+    [("isolator I1 S=100", "element"), ("sq sq1 db=10", "element"), ("fsig(1)", "command")],
+)
+def test_finesse_features_modesim_lacks_are_named_not_misspelt(line, what):
+    """A FINESSE 3 element or command modesim does not implement is reported as such
+    (not with a did-you-mean pointing at an unrelated element)."""
+    with pytest.raises(ModesimError) as err:
+        parse(f"l L0 P=1\n{line}\n")
+    (d,) = err.value.diagnostics
+    assert f"is a FINESSE 3 {what} that modesim does not support" in d.message
+    assert (d.pos.line, d.pos.column) == (2, 1)
+    assert "did you mean" not in (d.suggestion or "")

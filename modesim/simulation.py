@@ -134,7 +134,7 @@ class Simulation:
         self._trace_cache = (key, trace)
         return trace
 
-    def _operator(self, index, edge, model, trace, offsets) -> tuple[int, EdgeOperator]:
+    def _operator(self, index, edge, model, trace, offsets, params_key) -> tuple[int, EdgeOperator]:
         """The operator of one edge with a serial number, reused while its inputs (the
         owner's parameters, the beams at both ends, the frequencies) are unchanged."""
         comp = model.components[edge.owner]
@@ -152,7 +152,7 @@ class Simulation:
             edge.target,
             edge.abcd_x.tobytes(),
             edge.abcd_y.tobytes(),
-            tuple((k, repr(v)) for k, v in comp.params.items()),
+            params_key,
             beams,
             offsets.tobytes(),
             model.lambda0,
@@ -215,8 +215,13 @@ class Simulation:
             )
             self._structures[key] = structure
 
+        # The owner's parameter values, as a hashable key, once per component.
+        params_keys = {
+            name: tuple((k, repr(v)) for k, v in comp.params.items())
+            for name, comp in model.components.items()
+        }
         numbered = [
-            self._operator(i, e, model, modal_trace, plan.offsets)
+            self._operator(i, e, model, modal_trace, plan.offsets, params_keys[e.owner])
             for i, e in enumerate(network.edges)
         ]
         serials = tuple(n for n, _ in numbered)

@@ -16,7 +16,7 @@ import math
 import click
 
 from modesim.cli import main
-from modesim.cli.common import report_errors
+from modesim.cli.common import QUANTITY, report_errors
 from modesim.design.converter import design_converter
 from modesim.errors import ModesimError
 from modesim.model.core import Model
@@ -136,9 +136,11 @@ def design() -> None:
 
 
 @design.command("converter")
-@click.option("--w0", type=float, help="Waist radius of the input beam (m).")
-@click.option("--f", "focal", type=float, help="Focal length of the cylindrical lenses (m).")
-@click.option("--lambda0", type=float, default=1064e-9, show_default=True, help="Wavelength (m).")
+@click.option("--w0", type=QUANTITY, help="Waist radius of the input beam (m; 240u).")
+@click.option("--f", "focal", type=QUANTITY, help="Focal length of the cylindrical lenses (m).")
+@click.option(
+    "--lambda0", type=QUANTITY, default=1064e-9, show_default=True, help="Wavelength (m)."
+)
 @click.option(
     "--axis",
     type=click.Choice(["x", "y"]),

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import math
 import os
-import re
 import shlex
 import signal
 import sys
@@ -15,7 +14,7 @@ from typing import Any
 import click
 
 from modesim.cli import main
-from modesim.cli.common import EXIT_USAGE, report_errors
+from modesim.cli.common import EXIT_USAGE, parse_value, report_errors
 from modesim.errors import ModesimError
 
 #: Exit status after Ctrl-C (128 + SIGINT) and SIGTERM (128 + SIGTERM).
@@ -23,28 +22,6 @@ EXIT_SIGINT = 128 + signal.SIGINT
 EXIT_SIGTERM = 128 + signal.SIGTERM
 #: Exit status when a run fails for a reason that is not bad input (a worker crash).
 EXIT_FAILURE = 1
-
-_SI = {"p": 1e-12, "n": 1e-9, "u": 1e-6, "m": 1e-3, "k": 1e3, "M": 1e6, "G": 1e9, "T": 1e12}
-_NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?([pnumkMGT])?$")
-
-
-def parse_value(text: str) -> Any:
-    """A ``--set`` value: a number (``1e-3``, ``2.5``, ``inf``, SI suffixes as in
-    layouts: ``1m`` = 1e-3, ``9M`` = 9e6), ``true``/``false``, or else the word."""
-    t = text.strip()
-    low = t.lower()
-    if low in ("inf", "+inf", "-inf"):
-        return -math.inf if low.startswith("-") else math.inf
-    if low in ("true", "false"):
-        return low == "true"
-    m = _NUMBER.match(t)
-    if m:
-        base = t[:-1] if m.group(3) else t
-        value = float(base) * (_SI[m.group(3)] if m.group(3) else 1.0)
-        if m.group(3) is None and re.fullmatch(r"[+-]?\d+", t):
-            return int(t)
-        return value
-    return t
 
 
 def parse_sets(items: tuple[str, ...]) -> dict[str, Any]:

@@ -157,3 +157,11 @@ def test_check_reports_every_golden_error_with_exit_2(path, monkeypatch):
     expected = path.with_suffix(".err").read_text()
     for line in expected.splitlines():
         assert line in result.output
+
+
+def test_design_converter_reads_si_suffixes():
+    a = CliRunner().invoke(main, ["design", "converter", "--w0", "240u", "--lambda0", "1064n"])
+    b = CliRunner().invoke(main, ["design", "converter", "--w0", "0.00024"])
+    assert a.exit_code == 0 and a.output == b.output
+    bad = CliRunner().invoke(main, ["design", "converter", "--f", "abc"])
+    assert bad.exit_code == 2 and "is not a number" in bad.output

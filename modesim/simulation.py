@@ -86,6 +86,7 @@ class Simulation:
         self._structures: dict[tuple, Structure] = {}
         # Caches of what does not change between sweep points (see the methods).
         self._trace_cache: tuple[tuple, BeamTrace] | None = None
+        self._network_cache: tuple[tuple, OpticalNetwork] | None = None
         self._op_cache: dict[tuple, tuple[int, EdgeOperator]] = {}
         self._serial = 0
         self._fields_cache: tuple[tuple, Fields] | None = None
@@ -167,10 +168,25 @@ class Simulation:
             hit = self._op_cache[key] = (self._serial, op)
         return hit
 
+    def _network(self, model: Model, params_keys: Mapping[str, tuple]) -> OpticalNetwork:
+        """The optical network (nodes, edges, ABCD matrices), reused while no component
+        parameter changes (it depends on nothing else)."""
+        key = tuple(params_keys.items())
+        if self._network_cache is not None and self._network_cache[0] == key:
+            return self._network_cache[1]
+        network = build_network(model)
+        self._network_cache = (key, network)
+        return network
+
     def state(self, overrides: Mapping[str, Any] | None = None) -> PointState:
         """Solve the fields at one point (overrides: target -> value)."""
         model = self.model.with_overrides(dict(overrides or {}))
-        network = build_network(model)
+        # The owner's parameter values, as a hashable key, once per component.
+        params_keys = {
+            name: tuple((k, repr(v)) for k, v in comp.params.items())
+            for name, comp in model.components.items()
+        }
+        network = self._network(model, params_keys)
         needs_trace = self.modal or self.detectors.needs_trace
         trace = None
         if model.gauss or model.cavities:
@@ -215,11 +231,6 @@ class Simulation:
             )
             self._structures[key] = structure
 
-        # The owner's parameter values, as a hashable key, once per component.
-        params_keys = {
-            name: tuple((k, repr(v)) for k, v in comp.params.items())
-            for name, comp in model.components.items()
-        }
         numbered = [
             self._operator(i, e, model, modal_trace, plan.offsets, params_keys[e.owner])
             for i, e in enumerate(network.edges)

@@ -121,6 +121,9 @@ def ref_quadrant1(modes, wx, wy, angle, gap, radius, n=300):
 
 
 # ----------------------------------------------------------------------------- 1-D overlaps
+# quad is asked for 1e-14 and says it may not reach it (a roundoff warning); the
+# assertion below checks the agreement that matters.
+@pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")
 @pytest.mark.parametrize("c", [-2.3, -0.4, 0.0, 0.9, 3.1])
 def test_halfline_overlaps_match_adaptive_quadrature(c):
     """G(c)[a, b] = int_c^inf phi_a phi_b (Wronskian closed form, diagonal recurrence)."""

@@ -43,7 +43,7 @@ from modesim.detectors.segmented import (
     beat_matrices,
 )
 from modesim.detectors.segments import tail_cutoff
-from modesim.modal.hg import hermite_functions
+from modesim.optics.hermite import hermite_functions
 
 WX, WY = 1.0e-3, 1.3e-3
 

@@ -32,8 +32,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np
 
 from modesim.modal.couplings import apply_separable, k_1d, k_2d
-from modesim.modal.hg import beam_size, hg_1d
 from modesim.modal.modes import all_modes
+from modesim.optics.hermite import beam_size, hg_1d
 
 LAMBDA = 1064e-9
 QX1, QX2 = complex(0.3, 2.9), complex(-0.2, 2.4)

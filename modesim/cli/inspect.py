@@ -17,6 +17,7 @@ import click
 
 from modesim.cli import main
 from modesim.cli.common import QUANTITY, report_errors
+from modesim.constants import DEFAULT_LAMBDA0
 from modesim.design.converter import design_converter
 from modesim.errors import ModesimError
 from modesim.model.core import Model
@@ -139,7 +140,7 @@ def design() -> None:
 @click.option("--w0", type=QUANTITY, help="Waist radius of the input beam (m; 240u).")
 @click.option("--f", "focal", type=QUANTITY, help="Focal length of the cylindrical lenses (m).")
 @click.option(
-    "--lambda0", type=QUANTITY, default=1064e-9, show_default=True, help="Wavelength (m)."
+    "--lambda0", type=QUANTITY, default=DEFAULT_LAMBDA0, show_default=True, help="Wavelength (m)."
 )
 @click.option(
     "--axis",

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from modesim.constants import DEFAULT_LAMBDA0
 from modesim.errors import ModesimError
 
 __all__ = ["ModeConverter", "design_converter"]
@@ -77,7 +78,10 @@ class ModeConverter:
 
 
 def design_converter(
-    w0: float | None = None, f: float | None = None, lambda0: float = 1064e-9, axis: str = "x"
+    w0: float | None = None,
+    f: float | None = None,
+    lambda0: float = DEFAULT_LAMBDA0,
+    axis: str = "x",
 ) -> ModeConverter:
     """The symmetric pi/2 converter for an input waist ``w0`` (m) or a lens focal length
     ``f`` (m), exactly one of them, at wavelength ``lambda0`` (m).

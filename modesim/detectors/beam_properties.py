@@ -35,7 +35,7 @@ import numpy as np
 from modesim.elements.detectors import BEAM_PROPERTIES, CAVITY_PROPERTIES
 from modesim.errors import ModesimError, did_you_mean
 from modesim.model.core import Detector, Model
-from modesim.trace import abcd, gaussian
+from modesim.optics import abcd, gaussian
 from modesim.trace.cavity import CavityProperties
 from modesim.trace.tracer import BeamTrace
 

@@ -309,7 +309,7 @@ def beat_matrices_for_beam(
 
     Only the beam radii matter: the wavefront curvature cancels in conj(u_i) u_j.
     """
-    from modesim.modal.hg import beam_size
+    from modesim.optics.hermite import beam_size
 
     wx = beam_size(qx, wavelength, nr)[0]
     wy = beam_size(qy, wavelength, nr)[0]

@@ -13,7 +13,7 @@ coordinates xi = sqrt2 x / wx, eta = sqrt2 y / wy (dx dy = wx wy / 2 dxi deta),
 
     K_s[i, j] = int_{S'} phi_{n_i}(xi) phi_{n_j}(xi) phi_{m_i}(eta) phi_{m_j}(eta) dxi deta,
 
-phi_n the orthonormal Hermite functions of :func:`modesim.modal.hg.hermite_functions` and S'
+phi_n the orthonormal Hermite functions of :func:`modesim.optics.hermite.hermite_functions` and S'
 the segment mapped into the scaled plane (a disc becomes an ellipse, angles change as
 tan(gamma) = (wx/wy) tan(phi)).
 
@@ -79,7 +79,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.special import erfc
 
-from modesim.modal.hg import hermite_functions
+from modesim.optics.hermite import hermite_functions
 
 #: |xi| beyond which every Hermite function and erfc are exactly 0 (or 2) in double precision:
 #: infinite integration limits are clipped to +-_BIG before evaluation.

@@ -1,6 +1,6 @@
 r"""Coupling coefficients between Hermite-Gauss bases: mode mismatch, tilt and offset.
 
-Definition (per plane, Gouy-phase-free modes u_n of :mod:`modesim.modal.hg`)::
+Definition (per plane, Gouy-phase-free modes u_n of :mod:`modesim.optics.hermite`)::
 
     K[n, n'] = int conj(u_n(x; q2)) exp(-i k gamma x) u_n'(x - delta; q1) dx,
 
@@ -49,7 +49,7 @@ cancellation affects the factorial sums of Bayer-Helms). Instead:
    (Cauchy-Schwarz), so the rounding error stays ~1e-15 at any order. A kick exp(i p y)
    needs ~ p sqrt(2 nmax) + p^2 + 20 more nodes (:func:`_extra_nodes`), after which the
    remainder is below rounding. Hermite functions at the nodes come from the stable
-   normalised recurrence of :mod:`modesim.modal.hg`; no factorials anywhere.
+   normalised recurrence of :mod:`modesim.optics.hermite`; no factorials anywhere.
 
 Measured against 60-digit arithmetic: max |error| 4e-15 at order 40 and 9e-15 at order 100
 (mismatch up to |A| = 0.75, tilts up to 1.7 divergence angles); against dense quadrature
@@ -83,7 +83,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.special import roots_hermite
 
-from modesim.modal.hg import beam_size, hermite_functions
+from modesim.optics.hermite import beam_size, hermite_functions
 
 
 def coupling_is_identity(q1: complex, q2: complex, gamma: float = 0.0, offset: float = 0.0) -> bool:

@@ -31,12 +31,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from modesim.constants import C_LIGHT
 from modesim.modal.couplings import apply_separable, k_1d
 from modesim.model.core import Component
 from modesim.trace.network import Edge, split_node
 from modesim.trace.tracer import BeamTrace
-
-C_LIGHT = 299792458.0
 
 #: Relative difference of q below which two bases are the same (no coupling matrix).
 BASIS_RTOL = 1e-12

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any
 
+from modesim.constants import DEFAULT_LAMBDA0
 from modesim.elements.commands import ANALYSES
 from modesim.elements.components import SPACE
 from modesim.elements.registry import (
@@ -78,7 +79,6 @@ from modesim.model.expressions import (
 )
 
 #: Default reference wavelength (m), as FINESSE 3.
-DEFAULT_LAMBDA0 = 1064e-9
 #: Largest accepted maxtem: beyond this the mode basis (and the run time) is absurd.
 MAX_MAXTEM = 100
 #: Tolerance on R + T + L = 1 (relative, as FINESSE 3's math.isclose) and on the

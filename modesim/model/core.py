@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
+from modesim.constants import DEFAULT_LAMBDA0
 from modesim.errors import SourcePos
 
 #: Parameter values after evaluation: numbers, strings (enums such as mod_type),
@@ -194,7 +195,7 @@ class Model:
     gauss: Mapping[str, GaussSource] = field(default_factory=frozen_map)
     cavities: Mapping[str, CavitySource] = field(default_factory=frozen_map)
     variables: Mapping[str, Value] = field(default_factory=frozen_map)
-    lambda0: float = 1064e-9
+    lambda0: float = DEFAULT_LAMBDA0
     modes: ModeSelection = ModeSelection()
     tem: tuple[TemSpec, ...] = ()
     analysis: Analysis = Analysis()

@@ -30,13 +30,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from modesim.constants import C_LIGHT
 from modesim.errors import ModesimError
 from modesim.model.core import CavitySource, Model
-from modesim.trace import gaussian
+from modesim.optics import gaussian
 from modesim.trace.network import OpticalNetwork, opposite, split_node
 
 __all__ = [
-    "C_LIGHT",
     "CavityProperties",
     "analyse_cavity",
     "eigenmode",
@@ -45,9 +45,6 @@ __all__ = [
     "round_trip_path",
     "stability_g",
 ]
-
-#: Speed of light in vacuum (m/s), exact.
-C_LIGHT = 299792458.0
 
 
 def stability_g(M: ArrayLike) -> np.ndarray:

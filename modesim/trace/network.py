@@ -25,7 +25,7 @@ import numpy as np
 
 from modesim.errors import Diagnostic, ModesimError
 from modesim.model.core import Component, Model, node_name
-from modesim.trace import abcd
+from modesim.optics import abcd
 
 __all__ = ["Edge", "OpticalNetwork", "build_network", "opposite", "split_node"]
 
@@ -72,7 +72,7 @@ class Edge:
     ``owner`` is the component (or, for ``kind == 'space'``, the space) that carries it;
     ``kind`` is 'space', 'reflection', 'transmission' or 'pass'. ``abcd_x`` / ``abcd_y``
     are the ray-transfer matrices per plane acting on q/nr (read-only arrays, FINESSE 3
-    conventions, see :mod:`modesim.trace.abcd`); ``nr_source`` / ``nr_target`` the indices
+    conventions, see :mod:`modesim.optics.abcd`); ``nr_source`` / ``nr_target`` the indices
     at the two nodes; ``length`` the geometric length (m) for a space, else 0. ``error``
     is set (and the matrices are NaN) when the coupling has no ABCD matrix, i.e. total
     internal reflection at a beamsplitter; tracing through it raises.

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 from modesim.errors import ModesimError, did_you_mean
 from modesim.model.core import Model
-from modesim.trace import gaussian
+from modesim.optics import gaussian
 from modesim.trace.network import split_node
 from modesim.trace.tracer import BeamTrace
 

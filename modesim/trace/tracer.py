@@ -47,7 +47,7 @@ from types import MappingProxyType
 
 from modesim.errors import Diagnostic, ModesimError
 from modesim.model.core import GaussSource, Model
-from modesim.trace import abcd, gaussian
+from modesim.optics import abcd, gaussian
 from modesim.trace.cavity import CavityProperties, analyse_cavity, require_stable
 from modesim.trace.network import Edge, OpticalNetwork, build_network, opposite, split_node
 

@@ -12,10 +12,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "trace"))
 
 import trace_layouts as tl
 
+from modesim.constants import C_LIGHT
 from modesim.detectors.beam_properties import compute, output_units
 from modesim.errors import ModesimError
 from modesim.model.core import Detector, frozen_map
-from modesim.trace.cavity import C_LIGHT
 from modesim.trace.tracer import trace_beam
 
 LAM = 1064e-9

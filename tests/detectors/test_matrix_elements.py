@@ -30,8 +30,8 @@ from modesim.detectors.segmented import (
 )
 from modesim.detectors.segments import disc_matrix
 from modesim.errors import ModesimError, SourcePos
-from modesim.modal.hg import hermite_functions
 from modesim.model.core import Detector, frozen_map
+from modesim.optics.hermite import hermite_functions
 
 TOL = 1e-13
 W = 1.3e-3  # beam radius (m) of the round-beam checks

@@ -1,7 +1,7 @@
 """Segment beat-matrix kernels (modesim.detectors.segments) against independent integrals.
 
 K[i, j] = int_segment conj(u_i) u_j dx dy. The references here integrate the HG modes of
-modesim.modal.hg directly in *physical* coordinates (polar about the beam axis, or Cartesian /
+modesim.optics.hermite directly in *physical* coordinates (polar about the beam axis, or Cartesian /
 polar in the rotated detector frame) with tensor Gauss-Legendre rules whose edges follow the
 segment, so they share nothing with the kernels' scaled-plane cone decomposition and
 closed-form inner integrals. Both are accurate to ~1e-15 (measured); the tolerance 1e-13 is
@@ -26,7 +26,7 @@ from modesim.detectors.segments import (
     tail_cutoff,
     wedge_matrix,
 )
-from modesim.modal.hg import hermite_functions, hg_2d
+from modesim.optics.hermite import hermite_functions, hg_2d
 
 SQ2 = math.sqrt(2.0)
 TOL = 1e-13
@@ -403,7 +403,7 @@ def test_curvature_phase_cancels_beat_matrix_depends_on_w_only():
     def fields(x, y):
         return hg_2d(modes, x, y, qx, qy, lam)
 
-    from modesim.modal.hg import beam_size
+    from modesim.optics.hermite import beam_size
 
     wx, wy = beam_size(qx, lam)[0], beam_size(qy, lam)[0]
     for phi1, phi2, r1, r2 in [(20.0, 110.0, 0.0, 1.5 * wx), (0.0, 360.0, 0.4 * wy, np.inf)]:

@@ -26,8 +26,8 @@ from modesim.modal.couplings import (
     to_finesse_convention,
     with_gouy_phases,
 )
-from modesim.modal.hg import beam_size, hg_1d, hg_2d
 from modesim.modal.modes import all_modes
+from modesim.optics.hermite import beam_size, hg_1d, hg_2d
 
 LAMBDA = 1064e-9
 

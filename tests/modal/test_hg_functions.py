@@ -1,4 +1,4 @@
-"""Hermite functions and Gouy-phase-free HG mode functions (modesim.modal.hg)."""
+"""Hermite functions and Gouy-phase-free HG mode functions (modesim.optics.hermite)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.special import eval_hermite, gammaln, roots_hermite
 
-from modesim.modal.hg import beam_size, hermite_functions, hg_1d, hg_2d
+from modesim.optics.hermite import beam_size, hermite_functions, hg_1d, hg_2d
 
 LAMBDA = 1064e-9
 

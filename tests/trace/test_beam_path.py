@@ -8,7 +8,7 @@ import pytest
 import trace_layouts as tl
 
 from modesim.errors import ModesimError
-from modesim.trace.gaussian import q_from_w0_z
+from modesim.optics.gaussian import q_from_w0_z
 from modesim.trace.path import beam_along_path, path_nodes
 from modesim.trace.tracer import trace_beam
 

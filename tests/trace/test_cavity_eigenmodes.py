@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 import trace_layouts as tl
 
+from modesim.constants import C_LIGHT
 from modesim.errors import ModesimError, SourcePos
 from modesim.model.core import CavitySource
-from modesim.trace.cavity import C_LIGHT, eigenmode, stability_g
+from modesim.trace.cavity import eigenmode, stability_g
 from modesim.trace.tracer import trace_beam
 
 LAM = 1064e-9

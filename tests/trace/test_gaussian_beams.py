@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from modesim.trace import abcd
-from modesim.trace import gaussian as g
+from modesim.optics import abcd
+from modesim.optics import gaussian as g
 
 LAM = 1064e-9
 RTOL = 1e-12

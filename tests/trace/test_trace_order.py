@@ -10,8 +10,8 @@ import pytest
 import trace_layouts as tl
 
 from modesim.errors import ModesimError
-from modesim.trace import abcd
-from modesim.trace.gaussian import mismatch, q_from_w0_z
+from modesim.optics import abcd
+from modesim.optics.gaussian import mismatch, q_from_w0_z
 from modesim.trace.tracer import trace_beam, trace_order
 
 LAM = 1064e-9

@@ -105,7 +105,7 @@ def divergence(q: ArrayLike, lambda0: float, nr: float = 1.0) -> np.ndarray:
 
 def gouy_phase(q: ArrayLike) -> np.ndarray:
     """Gouy phase psi = arctan(z / zR) = atan2(Re q, Im q) of the beam at this point (rad),
-    relative to the waist. Not an accumulated phase (see modesim.trace.abcd.gouy_shift)."""
+    relative to the waist. Not an accumulated phase (see modesim.optics.abcd.gouy_shift)."""
     q = np.asarray(q, dtype=complex)
     return np.arctan2(q.real, q.imag)
 

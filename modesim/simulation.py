@@ -17,7 +17,7 @@ import numpy as np
 
 from modesim.detectors import outputs as det_outputs
 from modesim.errors import ModesimError
-from modesim.modal.frequencies import modulator_coefficients, plan_frequencies
+from modesim.modal.frequencies import plan_frequencies
 from modesim.modal.modes import make_modes
 from modesim.modal.scattering import EdgeOperator, edge_operator
 from modesim.modal.solver import Fields, Structure, build_structure, laser_vector, solve
@@ -121,9 +121,9 @@ class Simulation:
             tuple((g.name, g.node, g.qx, g.qy, g.priority) for g in model.gauss.values()),
             tuple((c.name, c.source, c.via, c.priority) for c in model.cavities.values()),
             tuple(
-                (c.name, c.params.get("R"), c.params.get("T"), c.params.get("L"))
+                (c.name, *(c.params.get(k) for k in c.type.loss_params))
                 for c in model.components.values()
-                if c.kind in ("mirror", "beamsplitter")
+                if c.type.loss_params
             ),
             model.symmetric_trace,
             model.lambda0,
@@ -135,7 +135,9 @@ class Simulation:
         self._trace_cache = (key, trace)
         return trace
 
-    def _operator(self, index, edge, model, trace, offsets, params_key) -> tuple[int, EdgeOperator]:
+    def _operator(
+        self, index, edge, model, trace, offsets, params_key, nr_at
+    ) -> tuple[int, EdgeOperator]:
         """The operator of one edge with a serial number, reused while its inputs (the
         owner's parameters, the beams at both ends, the frequencies) are unchanged."""
         comp = model.components[edge.owner]
@@ -154,6 +156,9 @@ class Simulation:
             edge.abcd_x.tobytes(),
             edge.abcd_y.tobytes(),
             params_key,
+            # The indices on every side of the owner (tilt factors and, on a surface
+            # between media, the tuning depend on them).
+            tuple(nr_at.get(comp.node(p, "i"), 1.0) for p in comp.ports),
             beams,
             offsets.tobytes(),
             model.lambda0,
@@ -162,7 +167,9 @@ class Simulation:
         if hit is None:
             if len(self._op_cache) > 20000:
                 self._op_cache.clear()
-            op = edge_operator(edge, comp, trace, self.modes, offsets, model.lambda0, self.parity)
+            op = edge_operator(
+                edge, comp, trace, self.modes, offsets, model.lambda0, self.parity, nr_at
+            )
             self._serial += 1
             self.stats["operators"] += 1
             hit = self._op_cache[key] = (self._serial, op)
@@ -218,9 +225,11 @@ class Simulation:
             plan.structure_key(),
         )
         structure = self._structures.get(key)
-        lasers = {c.name: f"{c.name}.p1.o" for c in model.components.values() if c.kind == "laser"}
+        emitters = model.emitters()
+        mods = model.modulations()
+        lasers = {name: model.components[name].node(em.port, "o") for name, em in emitters.items()}
         if structure is None:
-            is_mod = [model.components[e.owner].kind == "modulator" for e in network.edges]
+            is_mod = [e.owner in mods for e in network.edges]
             structure = build_structure(
                 network.nodes,
                 network.edges,
@@ -232,30 +241,26 @@ class Simulation:
             self._structures[key] = structure
 
         numbered = [
-            self._operator(i, e, model, modal_trace, plan.offsets, params_keys[e.owner])
+            self._operator(i, e, model, modal_trace, plan.offsets, params_keys[e.owner], network.nr)
             for i, e in enumerate(network.edges)
         ]
         serials = tuple(n for n, _ in numbered)
         ops: list[EdgeOperator] = [op for _, op in numbered]
-        mod_coeffs = {
-            name: modulator_coefficients(model.components[name])
-            for name in {link.name for link in plan.links}
-        }
-        factors = {li: mod_coeffs[link.name][link.k] for li, link in enumerate(plan.links)}
+        factors = {li: mods[link.name].coefficients[link.k] for li, link in enumerate(plan.links)}
 
         tem: dict[str, dict[tuple[int, int], tuple[float, float]]] = {}
         for t in model.tem:
             tem.setdefault(t.laser, {})[(t.n, t.m)] = (float(t.factor), float(t.phase))
-        sources = {}
+        fields_in = {}
         for name, node in lasers.items():
-            comp = model.components[name]
+            em = emitters[name]
             gouy = None
             if modal_trace is not None:
                 qx, qy = modal_trace.qx[node], modal_trace.qy[node]
                 gouy = (np.arctan2(qx.real, qx.imag), np.arctan2(qy.real, qy.imag))
-            sources[name] = laser_vector(
-                float(comp.params["P"]),
-                float(comp.params["phase"]),
+            fields_in[name] = laser_vector(
+                em.P,
+                em.phase,
                 self.modes,
                 tem.get(name, {}),
                 gouy,
@@ -266,14 +271,14 @@ class Simulation:
             id(structure),
             serials,
             tuple(factors.values()),
-            tuple((n, v.tobytes()) for n, v in sources.items()),
+            tuple((n, v.tobytes()) for n, v in fields_in.items()),
         )
         if self._fields_cache is not None and self._fields_cache[0] == fkey:
             fields = self._fields_cache[1]
         else:
             n_factors = len(self._factor_cache)
             fields = solve(
-                structure, ops, factors, sources, len(self.modes), serials, self._factor_cache
+                structure, ops, factors, fields_in, len(self.modes), serials, self._factor_cache
             )
             self.stats["solves"] += 1
             self.stats["factorisations"] += max(0, len(self._factor_cache) - n_factors)

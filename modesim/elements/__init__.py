@@ -1,27 +1,9 @@
-"""Element and command declarations (one per element) and their registry.
+"""Declarations of elements and commands, and their registry.
 
-See :mod:`modesim.elements.spec` for the declaration types and
-``python -m modesim.elements.reference`` for the generated language reference.
+:mod:`modesim.elements.spec` holds the declaration types; the components
+(:mod:`modesim.components`) and detectors (:mod:`modesim.detectors`) declare themselves
+beside their behaviour, the trace sources, variables and commands here
+(:mod:`~modesim.elements.sources`, :mod:`~modesim.elements.commands`);
+:mod:`modesim.elements.registry` looks them all up by name.
+``python -m modesim.elements.reference`` prints the generated language reference.
 """
-
-from modesim.elements.registry import (
-    COMMAND_SPECS,
-    COMMAND_TABLE,
-    ELEMENT_SPECS,
-    ELEMENTS,
-    command_spec,
-    element_spec,
-)
-from modesim.elements.spec import REQUIRED, ElementSpec, ParamSpec
-
-__all__ = [
-    "COMMAND_SPECS",
-    "COMMAND_TABLE",
-    "ELEMENTS",
-    "ELEMENT_SPECS",
-    "REQUIRED",
-    "ElementSpec",
-    "ParamSpec",
-    "command_spec",
-    "element_spec",
-]

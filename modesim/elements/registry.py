@@ -1,6 +1,6 @@
 """The element registry: every declaration, looked up by canonical name or alias.
 
-Built once from the declaration tuples in :mod:`~modesim.elements.components`,
+Built once from the declaration tuples in :mod:`modesim.components`,
 :mod:`~modesim.elements.sources`, :mod:`~modesim.elements.detectors` and
 :mod:`~modesim.elements.commands`; to add an element, add its declaration there.
 """
@@ -10,8 +10,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from types import MappingProxyType
 
+from modesim.components import COMPONENTS
 from modesim.elements.commands import COMMANDS
-from modesim.elements.components import COMPONENTS
 from modesim.elements.detectors import DETECTORS
 from modesim.elements.sources import SOURCES, VARIABLES
 from modesim.elements.spec import ElementSpec
@@ -54,8 +54,6 @@ def command_spec(name: str) -> ElementSpec | None:
 #: modesim's steady-state carrier/RF-sideband scope.)
 FINESSE_UNSUPPORTED = frozenset(
     {
-        "isolator",
-        "isol",
         "squeezer",
         "sq",
         "optical_bandpass",

@@ -33,7 +33,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
-from modesim.modal.frequencies import FrequencyPlan, modulator_coefficients
+from modesim.modal.frequencies import FrequencyPlan
 from modesim.modal.scattering import EdgeOperator
 from modesim.trace.network import Edge
 
@@ -395,6 +395,5 @@ __all__ = [
     "Structure",
     "build_structure",
     "laser_vector",
-    "modulator_coefficients",
     "solve",
 ]

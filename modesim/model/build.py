@@ -31,9 +31,9 @@ from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 from typing import Any
 
+from modesim.components.space import TYPE as SPACE_TYPE
 from modesim.constants import DEFAULT_LAMBDA0
 from modesim.elements.commands import ANALYSES
-from modesim.elements.components import SPACE
 from modesim.elements.registry import (
     COMMAND_TABLE,
     ELEMENTS,
@@ -98,6 +98,8 @@ _GAUSS_FORMS = (
     frozenset({"w", "S"}),
     frozenset({"q"}),
 )
+
+SPACE = SPACE_TYPE.spec
 _GAUSS_BASES = ("w0", "z", "zr", "w", "Rc", "S", "q")
 
 

@@ -24,6 +24,8 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
+from modesim.components import ComponentType, component_type
+from modesim.components.base import Emission, Modulation
 from modesim.constants import DEFAULT_LAMBDA0
 from modesim.errors import SourcePos
 
@@ -61,6 +63,11 @@ class Component:
 
     def node(self, port: str, direction: str) -> str:
         return node_name(self.name, port, direction)
+
+    @property
+    def type(self) -> ComponentType:
+        """The behaviour of this component's kind (:mod:`modesim.components`)."""
+        return component_type(self.kind)
 
 
 @dataclass(frozen=True)
@@ -210,12 +217,28 @@ class Model:
         """Every optical node name, component by component, port by port."""
         out = []
         for comp in self.components.values():
-            if comp.kind == "space":
-                continue
             for p in comp.ports:
                 out.append(node_name(comp.name, p, "i"))
                 out.append(node_name(comp.name, p, "o"))
         return tuple(out)
+
+    def emitters(self) -> dict[str, Emission]:
+        """Every component that emits light (a laser), by name, with what it emits."""
+        out = {}
+        for c in self.components.values():
+            e = c.type.emission(c.params)
+            if e is not None:
+                out[c.name] = e
+        return out
+
+    def modulations(self) -> dict[str, Modulation]:
+        """Every component that adds sidebands (a modulator), by name, with them."""
+        out = {}
+        for c in self.components.values():
+            m = c.type.modulation(c.params)
+            if m is not None:
+                out[c.name] = m
+        return out
 
     def link_of(self, component: str, port: str) -> tuple[Link, tuple[str, str]] | None:
         """The link attached to (component, port) and the port at its far end."""

@@ -34,7 +34,7 @@ from modesim.constants import C_LIGHT
 from modesim.errors import ModesimError
 from modesim.model.core import CavitySource, Model
 from modesim.optics import gaussian
-from modesim.trace.network import OpticalNetwork, opposite, split_node
+from modesim.trace.network import OpticalNetwork, opposite, space_type, split_node
 
 __all__ = [
     "CavityProperties",
@@ -150,18 +150,15 @@ def round_trip_path(network: OpticalNetwork, model: Model, cav: CavitySource) ->
             cav.pos,
             f"use the output node {opposite(source)}",
         )
-    if comp.kind == "mirror":
-        target = opposite(source)
-    elif comp.kind == "beamsplitter":
-        adj = {"p1": "p2", "p2": "p1", "p3": "p4", "p4": "p3"}[port]
-        target = f"{comp_name}.{adj}.i"
-    else:
+    closing_port = comp.type.closes_round_trip(port)
+    if closing_port is None:
         raise ModesimError.at(
-            f"cavity '{cav.name}': source '{source}' is on a {comp.kind}, not on a mirror or "
-            "beamsplitter",
+            f"cavity '{cav.name}': source '{source}' is on a {comp.kind}, where no round "
+            "trip can start",
             cav.pos,
             "start the cavity at the output node of a mirror or beamsplitter port",
         )
+    target = comp.node(closing_port, "i")
     if cav.via is not None:
         via = cav.via if cav.via.endswith((".i", ".o")) else cav.via + ".i"
         if via not in network.nr:
@@ -200,11 +197,11 @@ def analyse_cavity(network: OpticalNetwork, model: Model, cav: CavitySource) -> 
             raise ModesimError.at(f"cavity '{cav.name}': {e.error}", cav.pos)
         mx = e.abcd_x @ mx
         my = e.abcd_y @ my
+        owner = model.components[e.owner]
         if e.kind == "space":
-            length += e.length * model.components[e.owner].params.get("nr", 1.0)
-        elif e.kind in ("reflection", "transmission"):
-            p = model.components[e.owner].params
-            power *= float(p.get("R" if e.kind == "reflection" else "T", 1.0))
+            length += space_type(owner).optical_length(owner.params)
+        else:
+            power *= owner.type.power_factor(owner.params, e.coupling)
     nr = network.nr[path[0]]
     loss = 1.0 - power
     l_amp = math.sqrt(1.0 - loss)

@@ -8,50 +8,26 @@ for each node, the order of its successors are those of FINESSE 3's optical netw
 (components register their couplings in a fixed order, e.g. a mirror's p1.i -> p1.o
 before p1.i -> p2.o), because the beam trace visits successors in that order.
 
-The refractive index at a node is that of the space attached to its port; at a
-beamsplitter port with no space, that of the space on the adjacent port of the same
-surface (p1 <-> p2, p3 <-> p4); otherwise 1 (as in FINESSE 3).
+The refractive index at a node is that of the space attached to its port; at a port with
+no space, that of the space on the ports the component's type names instead (a
+beamsplitter's other port on the same side of its surface); otherwise 1 (as in FINESSE 3).
 """
 
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import cached_property
 from types import MappingProxyType
 
 import numpy as np
 
-from modesim.errors import Diagnostic, ModesimError
+from modesim.components.base import PROPAGATION, Coupling
+from modesim.components.space import Space
 from modesim.model.core import Component, Model, node_name
-from modesim.optics import abcd
 
 __all__ = ["Edge", "OpticalNetwork", "build_network", "opposite", "split_node"]
-
-#: Couplings of each component kind as (from port, to port, interaction), in FINESSE 3's
-#: registration order. 'R' reflection, 'T' transmission at a surface, 'P' pass-through.
-_COUPLINGS: dict[str, tuple[tuple[str, str, str], ...]] = {
-    "laser": (),
-    "mirror": (("p1", "p1", "R"), ("p2", "p2", "R"), ("p1", "p2", "T"), ("p2", "p1", "T")),
-    "beamsplitter": (
-        ("p1", "p2", "R"),
-        ("p2", "p1", "R"),
-        ("p3", "p4", "R"),
-        ("p4", "p3", "R"),
-        ("p1", "p3", "T"),
-        ("p2", "p4", "T"),
-        ("p3", "p1", "T"),
-        ("p4", "p2", "T"),
-    ),
-    "lens": (("p1", "p2", "P"), ("p2", "p1", "P")),
-    "alens": (("p1", "p2", "P"), ("p2", "p1", "P")),
-    "modulator": (("p1", "p2", "P"), ("p2", "p1", "P")),
-    "nothing": (("p1", "p2", "P"), ("p2", "p1", "P")),
-    "dbs": (("p1", "p3", "P"), ("p3", "p4", "P"), ("p4", "p2", "P"), ("p2", "p1", "P")),
-}
-
-_BS_ADJACENT = {"p1": "p2", "p2": "p1", "p3": "p4", "p4": "p3"}
 
 
 def split_node(node: str) -> tuple[str, str, str]:
@@ -69,8 +45,10 @@ def opposite(node: str) -> str:
 class Edge:
     """One directed optical coupling ``source -> target``.
 
-    ``owner`` is the component (or, for ``kind == 'space'``, the space) that carries it;
-    ``kind`` is 'space', 'reflection', 'transmission' or 'pass'. ``abcd_x`` / ``abcd_y``
+    ``owner`` is the component (or the space) that carries it; ``coupling`` is the
+    owner's :class:`~modesim.components.base.Coupling` (its ports and interaction) and
+    ``kind`` that interaction: 'reflection', 'transmission', 'pass' or, along a space,
+    'space'. ``abcd_x`` / ``abcd_y``
     are the ray-transfer matrices per plane acting on q/nr (read-only arrays, FINESSE 3
     conventions, see :mod:`modesim.optics.abcd`); ``nr_source`` / ``nr_target`` the indices
     at the two nodes; ``length`` the geometric length (m) for a space, else 0. ``error``
@@ -88,6 +66,7 @@ class Edge:
     nr_target: float
     length: float = 0.0
     error: str | None = None
+    coupling: Coupling = PROPAGATION
 
     def abcd(self, plane: str) -> np.ndarray:
         """The matrix of plane 'x' or 'y'."""
@@ -152,106 +131,76 @@ class OpticalNetwork:
         return None
 
 
-def _param(comp: Component, *names: str, default: float = np.inf) -> float:
-    for n in names:
-        v = comp.params.get(n)
-        if v is not None:
-            return float(np.real(v))
-    return default
-
-
-def _curvatures(comp: Component) -> tuple[float, float]:
-    """(Rcx, Rcy) of a mirror or beamsplitter, ``inf`` for flat."""
-    rc = comp.params.get("Rc")
-    rcx = comp.params.get("Rcx")
-    rcy = comp.params.get("Rcy")
-    if rcx is None or rcy is None:
-        if isinstance(rc, (tuple, list)):
-            rcx, rcy = rc
-        elif rc is not None:
-            rcx = rcy = rc
-        else:
-            rcx = rcy = np.inf
-    return float(rcx), float(rcy)
-
-
-def _readonly(m: np.ndarray) -> np.ndarray:
-    m = np.array(m, dtype=float)
-    m.setflags(write=False)
-    return m
+def space_type(comp: Component) -> Space:
+    """The type of a link's space (the builder admits only spaces in links)."""
+    ctype = comp.type
+    if not isinstance(ctype, Space):
+        raise TypeError(f"'{comp.name}' carries a link but is a {ctype.name}, not a space")
+    return ctype
 
 
 def build_network(model: Model) -> OpticalNetwork:
     """The optical network of ``model``: nodes, ABCD-carrying edges, successor order.
 
-    Raises ModesimError for a component kind that has no optical model in the trace."""
+    Each component's type gives its couplings (in FINESSE 3's registration order), their
+    ABCD matrices and where the refractive index at a port comes from; each link's space
+    gives the propagation matrix."""
     space_of: dict[tuple[str, str], Component] = {}
-    far_end: dict[tuple[str, str], tuple[str, str]] = {}
     for link in model.links:
         sp = model.components[link.space]
         space_of[link.a] = sp
         space_of[link.b] = sp
-        far_end[link.a] = link.b
-        far_end[link.b] = link.a
 
-    def port_nr(comp: Component, port: str) -> float:
-        sp = space_of.get((comp.name, port))
-        if sp is not None:
-            return _param(sp, "nr", default=1.0)
-        if comp.kind == "beamsplitter":
-            sp = space_of.get((comp.name, _BS_ADJACENT.get(port, port)))
-            if sp is not None:
-                return _param(sp, "nr", default=1.0)
-        return 1.0
+    def index_rule(comp: Component) -> Callable[[str], float]:
+        """nr(port) at ``comp``: the space attached there, else the type's fallback ports."""
+
+        def nr(port: str) -> float:
+            for candidate in comp.type.index_ports(port):
+                sp = space_of.get((comp.name, candidate))
+                if sp is not None:
+                    return space_type(sp).index(sp.params)
+            return 1.0
+
+        return nr
 
     nodes: list[str] = []
     nr: dict[str, float] = {}
     edges: list[Edge] = []
     succ: dict[str, list[str]] = {}
-    problems: list[Diagnostic] = []
 
-    optical = [c for c in model.components.values() if c.kind != "space"]
+    optical = [c for c in model.components.values() if not c.type.is_space]
+    rules = {c.name: index_rule(c) for c in optical}
     for comp in optical:
-        if comp.kind not in _COUPLINGS:
-            problems.append(
-                Diagnostic(
-                    f"component '{comp.name}' of kind '{comp.kind}' has no beam-trace model",
-                    comp.pos,
-                    "use one of: " + ", ".join(sorted(_COUPLINGS)),
-                )
-            )
-            continue
         for p in comp.ports:
             for d in ("i", "o"):
                 n = node_name(comp.name, p, d)
                 nodes.append(n)
-                nr[n] = port_nr(comp, p)
+                nr[n] = rules[comp.name](p)
                 succ[n] = []
-    if problems:
-        raise ModesimError(problems, model.source_text)
 
     for comp in optical:
-        for p_from, p_to, kind in _COUPLINGS[comp.kind]:
-            if p_from not in comp.ports or p_to not in comp.ports:
-                continue
-            src = node_name(comp.name, p_from, "i")
-            tgt = node_name(comp.name, p_to, "o")
-            mx, my, err = _component_abcd(comp, p_from, p_to, kind, nr[src], nr[tgt], port_nr)
-            label = {"R": "reflection", "T": "transmission", "P": "pass"}[kind]
-            edges.append(Edge(src, tgt, comp.name, label, mx, my, nr[src], nr[tgt], 0.0, err))
+        ctype = comp.type
+        for c in ctype.couplings:
+            src = node_name(comp.name, c.source, "i")
+            tgt = node_name(comp.name, c.target, "o")
+            mx, my, err = ctype.abcd(comp.params, c, rules[comp.name])
+            if err is not None:
+                err = f"{ctype.name} '{comp.name}': {err}"
+            edges.append(
+                Edge(src, tgt, comp.name, c.interaction, mx, my, nr[src], nr[tgt], 0.0, err, c)
+            )
             succ[src].append(tgt)
 
     for link in model.links:
         sp = model.components[link.space]
-        L = _param(sp, "L", default=0.0)
-        n_sp = _param(sp, "nr", default=1.0)
-        m = _readonly(abcd.space(L, n_sp))
+        mx, my, _ = sp.type.abcd(sp.params, PROPAGATION, lambda port: 1.0)
+        length = space_type(sp).length(sp.params)
         for (ca, pa), (cb, pb) in ((link.a, link.b), (link.b, link.a)):
             src = node_name(ca, pa, "o")
             tgt = node_name(cb, pb, "i")
             if src not in succ or tgt not in succ:
                 continue
-            edges.append(Edge(src, tgt, sp.name, "space", m, m, nr[src], nr[tgt], L))
+            edges.append(Edge(src, tgt, sp.name, "space", mx, my, nr[src], nr[tgt], length))
             succ[src].append(tgt)
 
     return OpticalNetwork(
@@ -260,59 +209,3 @@ def build_network(model: Model) -> OpticalNetwork:
         successors=MappingProxyType({k: tuple(v) for k, v in succ.items()}),
         nr=MappingProxyType(nr),
     )
-
-
-def _component_abcd(comp, p_from, p_to, kind, nr_in, nr_out, port_nr):
-    """ABCD matrices (x, y) of one coupling of a component, FINESSE 3 conventions."""
-    eye = _readonly(np.eye(2))
-    if comp.kind in ("laser", "modulator", "nothing", "dbs"):
-        return eye, eye, None
-    if comp.kind == "lens":
-        m = _readonly(abcd.lens(_param(comp, "f")))
-        return m, m, None
-    if comp.kind == "alens":
-        return (
-            _readonly(abcd.lens(_param(comp, "fx"))),
-            _readonly(abcd.lens(_param(comp, "fy"))),
-            None,
-        )
-    rcx, rcy = _curvatures(comp)
-    if comp.kind == "mirror":
-        side2 = p_from == "p2"
-        sx, sy = (-rcx, -rcy) if side2 else (rcx, rcy)
-        if kind == "R":
-            return (
-                _readonly(abcd.mirror_reflection(sx, nr_in, "x")),
-                _readonly(abcd.mirror_reflection(sy, nr_in, "y")),
-                None,
-            )
-        n1, n2 = port_nr(comp, "p1"), port_nr(comp, "p2")
-        if side2:
-            n1, n2 = n2, n1
-        return (
-            _readonly(abcd.mirror_transmission(sx, n1, n2)),
-            _readonly(abcd.mirror_transmission(sy, n1, n2)),
-            None,
-        )
-    # beamsplitter
-    alpha1 = _param(comp, "alpha", default=0.0)
-    # One index per surface side, as FINESSE 3 (p1/p2 share side 1, p3/p4 side 2).
-    n_side1 = port_nr(comp, "p1")
-    n_side2 = port_nr(comp, "p3")
-    plane = str(comp.params.get("plane", "xz") or "xz")
-    x_tangential = plane != "yz"
-    try:
-        alpha2 = float(abcd.refraction_angle(alpha1, n_side1, n_side2))
-    except abcd.TotalInternalReflection as exc:
-        nan = _readonly(np.full((2, 2), np.nan))
-        return nan, nan, f"beamsplitter '{comp.name}': {exc}"
-    side2 = p_from in ("p3", "p4")
-    sx, sy = (-rcx, -rcy) if side2 else (rcx, rcy)
-    alpha = alpha2 if side2 else alpha1
-    if kind == "R":
-        mx = abcd.beamsplitter_reflection(sx, alpha, nr_in, tangential=x_tangential)
-        my = abcd.beamsplitter_reflection(sy, alpha, nr_in, tangential=not x_tangential)
-    else:
-        mx = abcd.beamsplitter_transmission(sx, alpha, nr_in, nr_out, tangential=x_tangential)
-        my = abcd.beamsplitter_transmission(sy, alpha, nr_in, nr_out, tangential=not x_tangential)
-    return _readonly(mx), _readonly(my), None

@@ -104,12 +104,13 @@ def path_nodes(
     ``end`` (shortest path; default: the main path). Raises ModesimError for unknown
     nodes or when ``end`` cannot be reached from ``start``."""
     if start is None:
-        lasers = [c for c in model.components.values() if c.kind == "laser"]
-        if not lasers:
+        emitters = model.emitters()
+        if not emitters:
             raise ModesimError.at(
                 "no laser to start the path from", None, "give the start node with --from"
             )
-        start = f"{lasers[0].name}.{lasers[0].ports[0]}.o"
+        name, em = next(iter(emitters.items()))
+        start = model.components[name].node(em.port, "o")
     else:
         start = _check_node(trace, start, "from")
     if end is None:

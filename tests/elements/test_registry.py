@@ -7,7 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from modesim.elements import COMMAND_TABLE, ELEMENTS, REQUIRED, ElementSpec, ParamSpec
+from modesim.elements.registry import COMMAND_TABLE, ELEMENTS
+from modesim.elements.spec import REQUIRED, ElementSpec, ParamSpec
 from modesim.elements.reference import generate
 from modesim.elements.registry import COMMAND_SPECS, ELEMENT_SPECS, command_spec, element_spec
 

@@ -67,6 +67,7 @@ def mirror(name: str, R: float = 0.9, T: float = 0.1, Rc=INF) -> Component:
 def beamsplitter(name: str, R=0.5, T=0.5, Rc=INF, alpha: float = 0.0) -> Component:
     p = _surface(R, T, Rc)
     p["alpha"] = alpha
+    p["plane"] = "xz"
     return Component(name, "beamsplitter", ("p1", "p2", "p3", "p4"), frozen_map(p))
 
 

@@ -1,0 +1,139 @@
+"""The beamsplitter: a thin surface at angle of incidence alpha; p1 and p2 face the front
+(index n1), p3 and p4 the back (index n2, angle alpha2 from Snell's law).
+
+Couplings: p1 <-> p2 and p3 <-> p4 in reflection, p1 <-> p3 and p2 <-> p4 in
+transmission. ABCD (:mod:`modesim.optics.abcd`): effective radii Rc cos(alpha) in the
+plane of incidence (tangential, with the coordinate inversion) and Rc/cos(alpha) out of
+it; the plane of incidence is xz (the beam is deflected in x) unless ``plane=yz``. Tilt
+factors: front reflections (2 xbeta, -2 cos(alpha) ybeta), back (2 xbeta,
+2 cos(alpha2) ybeta), transmissions as the mirror's. Tuning: exp(+-2i phi_f cos alpha)
+on both sides with the front alpha (FINESSE 3.0.2). A refraction angle that does not
+exist (total internal reflection) makes every coupling an error for the trace.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
+import numpy as np
+
+from modesim.components.base import Coupling, PortIndex, readonly
+from modesim.components.surface import (
+    L_PARAM,
+    PHI_PARAM,
+    R_PARAM,
+    RC_PARAM,
+    T_PARAM,
+    XBETA_PARAM,
+    YBETA_PARAM,
+    SurfaceType,
+)
+from modesim.elements.spec import ElementSpec, ParamSpec
+from modesim.optics import abcd
+
+_ADJACENT = {"p1": "p2", "p2": "p1", "p3": "p4", "p4": "p3"}
+_NAN = readonly(np.full((2, 2), np.nan))
+
+
+class Beamsplitter(SurfaceType):
+    spec = ElementSpec(
+        "beamsplitter",
+        "component",
+        (
+            R_PARAM,
+            T_PARAM,
+            L_PARAM,
+            PHI_PARAM,
+            ParamSpec("alpha", "real", "deg", 0.0, "Angle of incidence (-90 <= alpha <= 90)."),
+            RC_PARAM,
+            XBETA_PARAM,
+            YBETA_PARAM,
+            ParamSpec(
+                "plane",
+                "enum",
+                "",
+                "xz",
+                "Plane of incidence: xz (the beam is deflected in x, the tangential plane) or yz.",
+                allowed=("xz", "yz"),
+            ),
+        ),
+        aliases=("bs",),
+        ports=("p1", "p2", "p3", "p4"),
+        derived=("Rcx", "Rcy"),
+        doc="A thin beamsplitter at angle of incidence alpha: p1 <-> p2 and p3 <-> p4 in "
+        "reflection, p1 <-> p3 and p2 <-> p4 in transmission.",
+    )
+    couplings = (
+        Coupling("p1", "p2", "reflection"),
+        Coupling("p2", "p1", "reflection"),
+        Coupling("p3", "p4", "reflection"),
+        Coupling("p4", "p3", "reflection"),
+        Coupling("p1", "p3", "transmission"),
+        Coupling("p2", "p4", "transmission"),
+        Coupling("p3", "p1", "transmission"),
+        Coupling("p4", "p2", "transmission"),
+    )
+    front_ports: ClassVar[frozenset[str]] = frozenset({"p1", "p2"})
+    geometry_params = ("Rcx", "Rcy", "alpha", "plane")
+
+    def index_ports(self, port: str) -> tuple[str, ...]:
+        # One index per side of the surface, as FINESSE 3: a port without a space takes
+        # the index of the space on the other port of its side.
+        return (port, _ADJACENT[port])
+
+    def closes_round_trip(self, port: str) -> str | None:
+        return _ADJACENT[port]
+
+    def abcd(
+        self, params: Mapping[str, Any], coupling: Coupling, nr: PortIndex
+    ) -> tuple[np.ndarray, np.ndarray, str | None]:
+        alpha1 = float(params["alpha"])
+        try:
+            alpha2 = float(abcd.refraction_angle(alpha1, nr("p1"), nr("p3")))
+        except abcd.TotalInternalReflection as exc:
+            return _NAN, _NAN, f"{exc}"
+        rcx, rcy = self.curvatures(params)
+        back = not self.is_front(coupling.source)
+        if back:
+            rcx, rcy = -rcx, -rcy
+        alpha = alpha2 if back else alpha1
+        x_tangential = str(params["plane"]) != "yz"
+        n_in = nr(coupling.source)
+        if coupling.is_reflection:
+            mx = abcd.beamsplitter_reflection(rcx, alpha, n_in, tangential=x_tangential)
+            my = abcd.beamsplitter_reflection(rcy, alpha, n_in, tangential=not x_tangential)
+        else:
+            n_out = nr(coupling.target)
+            mx = abcd.beamsplitter_transmission(rcx, alpha, n_in, n_out, tangential=x_tangential)
+            my = abcd.beamsplitter_transmission(
+                rcy, alpha, n_in, n_out, tangential=not x_tangential
+            )
+        return readonly(mx), readonly(my), None
+
+    def tuning_cosine(self, params: Mapping[str, Any], port: str, nr: PortIndex) -> float:
+        return math.cos(math.radians(float(params["alpha"])))
+
+    def tilts(
+        self, params: Mapping[str, Any], coupling: Coupling, nr: PortIndex
+    ) -> tuple[float, float]:
+        xb = float(params["xbeta"])
+        yb = float(params["ybeta"])
+        if xb == 0.0 and yb == 0.0:
+            return 0.0, 0.0
+        alpha = math.radians(float(params["alpha"]))
+        front = self.is_front(coupling.source)
+        if coupling.is_reflection:
+            if front:
+                return 2 * xb, -2 * math.cos(alpha) * yb
+            # Back surface: the angle in the back medium (Snell), as FINESSE 3.
+            s = float(np.clip(nr("p1") / nr("p3") * math.sin(alpha), -1.0, 1.0))
+            return 2 * xb, 2 * math.cos(math.asin(s)) * yb
+        k = 1 - nr(coupling.source) / nr(coupling.target)
+        if front and not self.is_front(coupling.target):
+            return -k * xb, k * yb
+        return -k * xb, -k * yb
+
+
+TYPE = Beamsplitter()

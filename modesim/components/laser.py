@@ -1,0 +1,35 @@
+"""The laser: a source of light leaving through its one port p1.
+
+It emits power P (W) at the frequency offset f (Hz, from c/lambda0) with the phase
+``phase`` (deg); the mode content is HG00 unless ``tem(...)`` sets it. Light arriving at
+p1 is absorbed (the laser has no couplings).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from modesim.components.base import ComponentType, Emission
+from modesim.elements.spec import ElementSpec, ParamSpec
+
+
+class Laser(ComponentType):
+    spec = ElementSpec(
+        "laser",
+        "component",
+        (
+            ParamSpec("P", "real", "W", 1.0, "Output power.", domain="nonnegative"),
+            ParamSpec("f", "real", "Hz", 0.0, "Frequency offset from the reference lambda0."),
+            ParamSpec("phase", "real", "deg", 0.0, "Phase of the output field."),
+        ),
+        aliases=("l",),
+        ports=("p1",),
+        doc="A laser: a source of light at one port. Mode content is HG00 unless set by tem().",
+    )
+
+    def emission(self, params: Mapping[str, Any]) -> Emission:
+        return Emission("p1", float(params["f"]), float(params["P"]), float(params["phase"]))
+
+
+TYPE = Laser()

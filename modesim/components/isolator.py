@@ -1,8 +1,12 @@
 """The isolator: light passes p1 -> p2 unchanged and p2 -> p1 suppressed by S dB in power.
 
-Amplitudes (FINESSE 3.0.2's ``isolator NAME S``): 1 forward, 10^(-S/20) backward, no
-phase; both couplings are transmissions through a thin element (identity ABCD, indices
-on each side as the attached spaces give them).
+Amplitudes (FINESSE 3.0.2's ``isolator NAME S``): 1 forward and -10^(-S/20) backward.
+The sign of the backward amplitude is FINESSE 3.0.2's (measured: the field leaving p1 is
+-10^(-S/20) times the field entering p2, at every S and mode order); physically the
+phase of an isolator's leakage is a property of the device that S does not fix, so
+modesim takes FINESSE's to give its numbers (docs/conventions.md). Both couplings are
+transmissions through a thin element (identity ABCD, the index of each side as the
+attached spaces give it).
 """
 
 from __future__ import annotations
@@ -31,7 +35,8 @@ class Isolator(ComponentType):
 
     @staticmethod
     def _factor(params: Mapping[str, Any], coupling: Coupling) -> float:
-        return 1.0 if coupling.source == "p1" else 10.0 ** (-float(params["S"]) / 20.0)
+        """The amplitude of ``coupling``: 1 forward, -10^(-S/20) backward."""
+        return 1.0 if coupling.source == "p1" else -(10.0 ** (-float(params["S"]) / 20.0))
 
     def amplitude(
         self,

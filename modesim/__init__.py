@@ -12,19 +12,16 @@ Layout text -> parser -> model (component graph) -> beam trace -> modal solve
 
 from typing import Any
 
-__version__ = "0.1.0"
+from modesim.version import __version__
+
 __all__ = ["__version__", "load", "open_result", "parse"]
 
 
 def __getattr__(name: str) -> Any:
     # Imported lazily so that `import modesim` stays light (the CLI configures the
     # numerical libraries before numpy is first imported).
-    if name in ("parse", "load"):
+    if name in ("parse", "load", "open_result"):
         from modesim import api
 
         return getattr(api, name)
-    if name == "open_result":
-        from modesim.runner import open_result
-
-        return open_result
     raise AttributeError(f"module 'modesim' has no attribute {name!r}")

@@ -4,9 +4,13 @@ result files -> :class:`~modesim.results.Result` (:func:`open_result`)."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from modesim.errors import ModesimError
 from modesim.model.core import Model
+
+if TYPE_CHECKING:
+    from modesim.results import Result
 
 
 def parse(text: str, filename: str = "<string>") -> Model:
@@ -48,9 +52,9 @@ def load(path: str | Path) -> Model:
     return parse(text, str(path))
 
 
-def open_result(path: str | Path):
+def open_result(path: str | Path) -> Result:
     """Read a result file written by ``modesim run`` / ``modesim sweep`` or
     ``Result.to_hdf5`` (schema ``modesim-result``, version 1)."""
-    from modesim.runner import open_result as _open
+    from modesim.results import read_result
 
-    return _open(path)
+    return read_result(path)

@@ -1,5 +1,5 @@
-"""Running a model's analysis and reading results back: the Python API behind
-``modesim run`` (``Model.run`` and ``modesim.open_result`` delegate here).
+"""Running a model's analysis: the Python API behind ``modesim run`` (``Model.run``
+delegates here).
 
 :func:`run_model` runs the layout's ``noxaxis`` (one point), ``xaxis``, ``x2axis`` or
 ``x3axis`` as FINESSE 3 does (steps N gives N + 1 points, lin or log, ``relative``
@@ -14,10 +14,9 @@ from __future__ import annotations
 import shlex
 import sys
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
 
-from modesim.results import Result, read_result
+from modesim.results import Result
 from modesim.sweep.axes import axes_from_analysis
 from modesim.sweep.engine import SweepJob, evaluate, job_meta
 from modesim.sweep.executors import Executor, InProcessExecutor, ModelRecipe
@@ -68,9 +67,3 @@ def run_model(
         meta=meta,
     )
     return evaluate(job, executor or InProcessExecutor(), progress=progress)
-
-
-def open_result(path: str | Path) -> Result:
-    """Read a result file written by ``modesim run``/``sweep`` or
-    :meth:`Result.to_hdf5` (schema ``modesim-result`` version 1)."""
-    return read_result(path)

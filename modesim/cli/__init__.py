@@ -11,7 +11,7 @@ import os
 
 import click
 
-from modesim import __version__
+from modesim.version import __version__
 
 # modesim's matrices are small (hundreds of modes) and sweeps parallelise over
 # processes (--workers): BLAS threads only contend with each other there. Set before

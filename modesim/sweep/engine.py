@@ -31,13 +31,13 @@ from typing import Any
 
 import numpy as np
 
-from modesim import __version__
 from modesim.errors import ModesimError
 from modesim.results.hdf5 import SCHEMA_VERSION, read_result, write_result
 from modesim.results.result import OutputInfo, Result, RunInfo, SweepState
 from modesim.sweep.executors import ChunkResult, Executor, InProcessExecutor, SimulationInfo
 from modesim.sweep.grid import Grid
 from modesim.sweep.progress import Progress
+from modesim.version import __version__
 
 
 class Interrupted(KeyboardInterrupt):

@@ -47,8 +47,8 @@ def _fmt_len(x: float) -> str:
 
 def summary(model: Model, trace: BeamTrace) -> str:
     """The text printed by ``modesim check``."""
-    comps = [c for c in model.components.values() if c.kind != "space"]
-    spaces = [c for c in model.components.values() if c.kind == "space"]
+    comps = [c for c in model.components.values() if not c.type.is_space]
+    spaces = [c for c in model.components.values() if c.type.is_space]
     lines = [
         f"{model.source_file}: OK",
         f"  elements: {len(comps)} components, {len(spaces)} spaces, "

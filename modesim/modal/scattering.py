@@ -102,7 +102,7 @@ def edge_operator(
     nr = _port_index(comp, nr_at)
     scalar = comp.type.amplitude(comp.params, edge.coupling, offsets, f0, nr)
     diag = None
-    if edge.kind == "space" and trace is not None:
+    if edge.is_propagation and trace is not None:
         gx, gy = trace.space_gouy[(edge.source, edge.target)]
         diag = np.exp(1j * (modes[:, 0] * gx + modes[:, 1] * gy))
 

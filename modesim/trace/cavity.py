@@ -198,7 +198,7 @@ def analyse_cavity(network: OpticalNetwork, model: Model, cav: CavitySource) -> 
         mx = e.abcd_x @ mx
         my = e.abcd_y @ my
         owner = model.components[e.owner]
-        if e.kind == "space":
+        if e.is_propagation:
             length += space_type(owner).optical_length(owner.params)
         else:
             power *= owner.type.power_factor(owner.params, e.coupling)

@@ -48,7 +48,7 @@ class Edge:
     ``owner`` is the component (or the space) that carries it; ``coupling`` is the
     owner's :class:`~modesim.components.base.Coupling` (its ports and interaction) and
     ``kind`` that interaction: 'reflection', 'transmission', 'pass' or, along a space,
-    'space'. ``abcd_x`` / ``abcd_y``
+    'propagation' (:attr:`is_propagation`). ``abcd_x`` / ``abcd_y``
     are the ray-transfer matrices per plane acting on q/nr (read-only arrays, FINESSE 3
     conventions, see :mod:`modesim.optics.abcd`); ``nr_source`` / ``nr_target`` the indices
     at the two nodes; ``length`` the geometric length (m) for a space, else 0. ``error``
@@ -75,6 +75,11 @@ class Edge:
     @property
     def is_surface_reflection(self) -> bool:
         return self.kind == "reflection"
+
+    @property
+    def is_propagation(self) -> bool:
+        """Along a space (from one component's port to the linked port of another)."""
+        return self.kind == "propagation"
 
 
 @dataclass(frozen=True)
@@ -200,7 +205,9 @@ def build_network(model: Model) -> OpticalNetwork:
             tgt = node_name(cb, pb, "i")
             if src not in succ or tgt not in succ:
                 continue
-            edges.append(Edge(src, tgt, sp.name, "space", mx, my, nr[src], nr[tgt], length))
+            edges.append(
+                Edge(src, tgt, sp.name, "propagation", mx, my, nr[src], nr[tgt], length)
+            )
             succ[src].append(tgt)
 
     return OpticalNetwork(

@@ -87,7 +87,7 @@ def main_path(trace: BeamTrace, start: str) -> list[str]:
         nxt = None
         for tgt in net.successors.get(node, ()):
             e = net.edge(node, tgt)
-            if e.kind in ("space", "pass", "transmission"):
+            if e.kind in ("propagation", "pass", "transmission"):
                 nxt = tgt
                 break
         if nxt is None or nxt in seen:
@@ -155,7 +155,7 @@ def beam_along_path(trace: BeamTrace, nodes: list[str], include_end: bool = Fals
     rows.append(row(nodes[0]))
     for a, b in itertools.pairwise(nodes):
         e = net.edge(a, b)
-        if e.kind == "space":
+        if e.is_propagation:
             z += e.length
             dx, dy = trace.space_gouy[(a, b)]
             gx += dx

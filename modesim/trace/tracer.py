@@ -579,7 +579,7 @@ class BeamTrace:
     @cached_property
     def basis_changes(self) -> tuple[BasisChange, ...]:
         """:meth:`basis_change` of every component coupling (not spaces), edge order."""
-        return tuple(self.basis_change(e) for e in self.edges if e.kind != "space")
+        return tuple(self.basis_change(e) for e in self.edges if not e.is_propagation)
 
     def mismatched(self, rtol: float = 1e-12) -> tuple[BasisChange, ...]:
         """The component couplings whose propagated and traced bases differ."""
@@ -594,7 +594,7 @@ class BeamTrace:
         its own basis and hence its own Gouy phase."""
         out = {}
         for e in self.edges:
-            if e.kind != "space":
+            if not e.is_propagation:
                 continue
             gx = float(abcd.gouy_shift(e.abcd_x, self.qx[e.source], e.nr_source))
             gy = float(abcd.gouy_shift(e.abcd_y, self.qy[e.source], e.nr_source))
@@ -721,7 +721,7 @@ def _propagate(tree: _Tree, net: OpticalNetwork, qx, qy, put) -> None:
 
 def _check_spaces(model: Model, net: OpticalNetwork, qx, qy, src) -> None:
     for e in net.edges:
-        if e.kind != "space":
+        if not e.is_propagation:
             continue
         for q, plane in ((qx, "x"), (qy, "y")):
             p = complex(abcd.propagate_q(e.abcd_x, q[e.source], e.nr_source, e.nr_target))

@@ -1,6 +1,9 @@
 """Layout text -> :class:`~modesim.language.syntax.Script`.
 
-The grammar lives in ``<repo>/grammars/modesim.lark`` (LALR(1)). The lexer here
+The grammar lives in ``grammars/modesim.lark`` at the top of the repository and
+ships as the package data ``modesim.grammars`` (pyproject.toml maps the folder
+into the package), read with :mod:`importlib.resources`, so that editable,
+``pip install .`` and wheel installs all find it (LALR(1)). The lexer here
 is built from the grammar's own terminal definitions (one compiled regular
 expression) and gives whitespace and newlines their KatScript meaning (see the
 grammar header). Its tokens drive the LALR(1) automaton of the lark grammar
@@ -20,7 +23,7 @@ import functools
 import re
 from collections.abc import Iterator
 from dataclasses import replace
-from pathlib import Path
+from importlib.resources import files
 
 from lark import Lark, Transformer
 from lark.exceptions import UnexpectedToken
@@ -41,8 +44,16 @@ from modesim.language.syntax import (
     Unary,
 )
 
-#: ``<repo>/grammars/modesim.lark``; the project is installed editable.
-GRAMMAR_PATH = Path(__file__).resolve().parents[2] / "grammars" / "modesim.lark"
+#: The package (``grammars/`` of the repository, shipped as ``modesim.grammars``)
+#: and file name of the grammar.
+GRAMMAR_PACKAGE = "modesim.grammars"
+GRAMMAR_FILE = "modesim.lark"
+
+
+def grammar_text() -> str:
+    """The text of the layout grammar, read from the installed package data."""
+    return files(GRAMMAR_PACKAGE).joinpath(GRAMMAR_FILE).read_text(encoding="utf-8")
+
 
 #: SI suffixes of KatScript numbers, as decimal exponents (exact decimal scaling).
 SI_EXPONENTS = {"p": -12, "n": -9, "u": -6, "m": -3, "k": 3, "M": 6, "G": 9, "T": 12}
@@ -375,7 +386,7 @@ class _ToSyntax(Transformer):
 def _lark() -> Lark:
     """The LALR parser with the syntax-tree callbacks, built once per process."""
     return Lark(
-        GRAMMAR_PATH.read_text(),
+        grammar_text(),
         parser="lalr",
         lexer="basic",
         transformer=_ToSyntax(),
@@ -760,7 +771,8 @@ def _all_syntax_errors(source: str, filename: str, first: ModesimError) -> Modes
 
 
 __all__ = [
-    "GRAMMAR_PATH",
+    "GRAMMAR_FILE",
+    "GRAMMAR_PACKAGE",
     "Script",
     "number_value",
     "parse_script",

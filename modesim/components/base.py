@@ -117,12 +117,13 @@ class Problem:
 @dataclass(frozen=True)
 class Emission:
     """A light source: frequency offset ``f`` (Hz, from c/lambda0), power ``P`` (W) and
-    ``phase`` (deg) leaving through ``port``."""
+    ``phase`` (deg) leaving through ``port`` (P and phase numbers, or (P,) arrays over
+    the points of a sweep)."""
 
     port: str
     f: float
-    P: float
-    phase: float
+    P: Any
+    phase: Any
 
 
 @dataclass(frozen=True)
@@ -155,6 +156,11 @@ class ComponentType:
     geometry_params: ClassVar[tuple[str, ...]] = ()
     #: Parameters the cavity properties (loss, finesse) depend on besides the geometry.
     loss_params: ClassVar[tuple[str, ...]] = ()
+    #: Parameters that change only the scalar amplitudes of the couplings (or, for a
+    #: source, the emitted amplitudes): a sweep of these alone keeps the trace and the
+    #: mode couplings, and :meth:`amplitude` / :meth:`emission` accept them as arrays
+    #: over sweep points (numpy broadcasting: shape (P,) in, (P, F) out).
+    amplitude_params: ClassVar[tuple[str, ...]] = ()
 
     def __init_subclass__(cls, abstract: bool = False, **kwargs: Any) -> None:
         """Check a concrete subclass's declaration against its couplings (``abstract``
@@ -178,7 +184,7 @@ class ComponentType:
                 raise TypeError(f"{spec.name}: coupling {c.source}->{c.target} given twice")
             seen.add((c.source, c.target))
         names = {p.name for p in spec.params} | set(spec.derived)
-        for group in ("geometry_params", "loss_params"):
+        for group in ("geometry_params", "loss_params", "amplitude_params"):
             unknown = set(getattr(cls, group)) - names
             if unknown:
                 raise TypeError(f"{spec.name}: {group} names unknown {sorted(unknown)}")
@@ -247,7 +253,8 @@ class ComponentType:
         nr: PortIndex,
     ) -> np.ndarray:
         """The scalar amplitude of ``coupling`` at the frequency offsets ``offsets``
-        (Hz from f0 = c/lambda0): shape (F,) complex."""
+        (Hz from f0 = c/lambda0): shape (F,) complex, or (P, F) when parameters of
+        :attr:`amplitude_params` are (P,) arrays."""
         return np.ones(len(offsets), dtype=complex)
 
     def tilts(

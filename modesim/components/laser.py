@@ -28,8 +28,11 @@ class Laser(ComponentType):
         doc="A laser: a source of light at one port. Mode content is HG00 unless set by tem().",
     )
 
+    amplitude_params = ("P", "phase")
+
     def emission(self, params: Mapping[str, Any]) -> Emission:
-        return Emission("p1", float(params["f"]), float(params["P"]), float(params["phase"]))
+        """What leaves p1; P and phase may be (P,) arrays over sweep points."""
+        return Emission("p1", float(params["f"]), params["P"], params["phase"])
 
 
 TYPE = Laser()

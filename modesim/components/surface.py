@@ -114,6 +114,7 @@ class SurfaceType(ComponentType, abstract=True):
     #: Ports on the front (p1) side of the surface; the others face the back.
     front_ports: ClassVar[frozenset[str]] = frozenset({"p1"})
     loss_params: ClassVar[tuple[str, ...]] = _RTL
+    amplitude_params: ClassVar[tuple[str, ...]] = ("phi",)
 
     def is_front(self, port: str) -> bool:
         return port in self.front_ports
@@ -222,13 +223,13 @@ class SurfaceType(ComponentType, abstract=True):
         if not coupling.is_reflection:
             return np.full(len(offsets), 1j * math.sqrt(float(params["T"])))
         r = math.sqrt(float(params["R"]))
-        phi = math.radians(float(params["phi"]))
-        if phi == 0.0:
+        phi = np.radians(np.asarray(params["phi"], dtype=float))
+        if phi.ndim == 0 and phi == 0.0:
             return np.full(len(offsets), r, dtype=complex)
         sign = 1.0 if self.is_front(coupling.source) else -1.0
         cos = self.tuning_cosine(params, coupling.source, nr)
-        phi_f = phi * (f0 + offsets) / f0
-        return r * np.exp(2j * sign * phi_f * cos)
+        phi_f = phi[..., None] * ((f0 + offsets) / f0)
+        return r * np.exp(2j * sign * cos * phi_f)
 
     def tuning_cosine(self, params: Mapping[str, Any], port: str, nr: PortIndex) -> float:
         """The factor on the tuning phase of a reflection at ``port`` (FINESSE 3.0.2:

@@ -2,19 +2,20 @@
 
 The grammar lives in ``grammars/modesim.lark`` at the top of the repository and
 ships as the package data ``modesim.grammars`` (pyproject.toml maps the folder
-into the package), read with :mod:`importlib.resources`, so that editable,
-``pip install .`` and wheel installs all find it (LALR(1)). The lexer here
-is built from the grammar's own terminal definitions (one compiled regular
-expression) and gives whitespace and newlines their KatScript meaning (see the
-grammar header). Its tokens drive the LALR(1) automaton of the lark grammar
-(lark's tables and rule callbacks, run by a lean shift/reduce loop here; lark's
-own interactive parser is the fallback), and the callbacks build the immutable
-syntax tree directly, each node with its :class:`~modesim.errors.SourcePos`
-taken from its first and last token. A token the grammar does not allow
-(lark's UnexpectedToken), a bad character or an unbalanced bracket becomes a
-:class:`~modesim.errors.ModesimError` with ``file:line:col``, what was expected
-in plain words and a suggestion; when the file has syntax errors every
-statement is re-parsed on its own so that all of them are reported in one go.
+into the package), loaded with :mod:`importlib.resources`, so that editable,
+``pip install .`` and wheel installs all find it. lark builds the LALR(1) parser
+from it (``Lark(parser="lalr")``); the lexer is a lark ``Lexer`` subclass passed
+to lark as ``lexer=`` (lark's public hook for a custom lexer) and built from the
+grammar's own terminal definitions (one compiled regular expression); it gives
+whitespace and newlines their KatScript meaning (see the grammar header). The
+rule callbacks (a lark ``Transformer`` applied while parsing) build the
+immutable syntax tree directly, each node with its
+:class:`~modesim.errors.SourcePos` taken from its first and last token. A token
+the grammar does not allow (lark's ``UnexpectedToken``), a bad character or an
+unbalanced bracket becomes a :class:`~modesim.errors.ModesimError` with
+``file:line:col``, what was expected in plain words and a suggestion; when the
+file has syntax errors every statement is re-parsed on its own so that all of
+them are reported in one go.
 """
 
 from __future__ import annotations
@@ -22,11 +23,15 @@ from __future__ import annotations
 import functools
 import re
 from collections.abc import Iterator
+from contextvars import ContextVar
 from dataclasses import replace
 from importlib.resources import files
+from operator import itemgetter
+from typing import Any, cast
 
-from lark import Lark, Transformer
+from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedToken
+from lark.lexer import Lexer
 
 from modesim.errors import Diagnostic, ModesimError, SourcePos
 from modesim.language._gc import gc_paused
@@ -59,26 +64,40 @@ def grammar_text() -> str:
 SI_EXPONENTS = {"p": -12, "n": -9, "u": -6, "m": -3, "k": 3, "M": 6, "G": 9, "T": 12}
 
 _OPEN = {"(": ")", "[": "]"}
-_CLOSE = {")": "(", "]": "["}
 _VALUE_TOKENS = ("NAME", "NUMBER", "STRING")
 
 
 # -------------------------------------------------------------------------- lexer
-class _Tok(str):
-    """A token: its text (as the str value) plus kind, position and file.
+class _Tok(Token):
+    """A lark token that also knows its file (for :class:`SourcePos`).
 
-    A light str subclass (like lark's Token, which it replaces for speed): the
-    parser callbacks only need ``str(tok)`` and the position fields."""
+    The lexer makes one per token, so it sets the fields itself (see
+    :func:`_make_tok`) rather than through lark's keyword-checking constructor;
+    every field of lark's token is set."""
 
-    __slots__ = ("column", "end_column", "end_line", "file", "line", "type")
+    __slots__ = ("file",)
+    file: str
+    # Always set here (lark's token allows None).
+    line: int
+    column: int
+    end_line: int
+    end_column: int
 
 
-def _make_tok(kind, value, line, col, end_col, file) -> _Tok:
-    tok = str.__new__(_Tok, value)
+_str_new = str.__new__
+
+
+def _make_tok(kind: str, value: str, line: int, col: int, start: int | None, file: str) -> _Tok:
+    """A one-line token of ``value`` at ``line``:``col`` (``start``: its offset in
+    the text, None for a token that is not in it)."""
+    tok = _str_new(_Tok, value)
     tok.type = kind
+    tok.value = value
     tok.line = tok.end_line = line
     tok.column = col
-    tok.end_column = end_col
+    tok.end_column = col + max(1, len(value))
+    tok.start_pos = start
+    tok.end_pos = None if start is None else start + len(value)
     tok.file = file
     return tok
 
@@ -91,25 +110,45 @@ class _LexError(Exception):
         self.diagnostic = Diagnostic(message, pos, hint)
 
 
+class _LexerTables:
+    """What the lexer needs from the grammar: one regular expression with a named
+    group per token kind (the group name is the terminal name), and the kinds of
+    the brackets and of '='."""
+
+    def __init__(self, terminals: list) -> None:
+        pats = {t.name: t.pattern for t in terminals}
+        literals = {p.value: name for name, p in pats.items() if p.type == "str"}
+        # The kinds start with different characters, so their order only matters
+        # for speed (the most frequent first), except among the literals: there the
+        # longest comes first, so that '**' wins over '*' and '//' over '/'.
+        groups = [(name, pats[name].to_regexp()) for name in ("NAME", "_WS", "NUMBER")]
+        groups += [(literals[v], re.escape(v)) for v in sorted(literals, key=len, reverse=True)]
+        groups += [(name, pats[name].to_regexp()) for name in ("_NL", "COMMENT", "STRING")]
+        self.master = re.compile("|".join(f"(?P<{n}>{rx})" for n, rx in groups))
+        #: opening bracket kind -> the text of its closing bracket
+        self.closing_of = {literals[o]: c for o, c in _OPEN.items()}
+        #: closing bracket kind -> the text of its opening bracket
+        self.opening_of = {literals[c]: o for o, c in _OPEN.items()}
+        #: the kind of '='
+        self.equals = literals["="]
+
+
 @functools.lru_cache(maxsize=1)
-def _lexer_tables() -> tuple[re.Pattern, dict[str, str]]:
-    """The master regular expression (from the grammar's terminals) and the map
-    literal -> terminal name."""
-    lark = _lark()
-    pats = {t.name: t.pattern for t in lark.terminals}
-    literals = {p.value: name for name, p in pats.items() if p.type == "str"}
-    groups = [
-        ("COMMENT", pats["COMMENT"].to_regexp()),
-        ("_NL", pats["_NL"].to_regexp()),
-        ("_WS", pats["_WS"].to_regexp()),
-        ("NUMBER", pats["NUMBER"].to_regexp()),
-        ("NAME", pats["NAME"].to_regexp()),
-        ("STRING", pats["STRING"].to_regexp()),
-        # Longest literal first, so that '**' wins over '*' and '//' over '/'.
-        ("LIT", "|".join(re.escape(v) for v in sorted(literals, key=len, reverse=True))),
-    ]
-    master = re.compile("|".join(f"(?P<{n}>{rx})" for n, rx in groups))
-    return master, literals
+def _lexer_tables() -> _LexerTables:
+    return _LexerTables(list(_lark().terminals))
+
+
+def _bad_character(source: str, i: int, line: int, line_start: int, filename: str) -> _LexError:
+    col = i - line_start + 1
+    char = source[i]
+    hint = "names start with a letter or '_', numbers with a digit or '.'"
+    if char in "\"'":
+        hint = "close the string on the same line"
+    elif char == ";":
+        hint = "statements end at the end of the line; put each on its own line"
+    return _LexError(
+        f"unexpected character '{char}'", SourcePos(filename, line, col, line, col + 1), hint
+    )
 
 
 def tokenize(source: str, filename: str = "<string>", first_line: int = 1) -> Iterator[_Tok]:
@@ -123,128 +162,127 @@ def tokenize(source: str, filename: str = "<string>", first_line: int = 1) -> It
     raise ``_LexError`` pointing at the culprit. ``first_line`` is the line number
     of the first line of ``source`` (for re-parsing one statement of a file).
     """
-    master, literals = _lexer_tables()
-    match = master.match
-    n = len(source)
-    i = 0
+    tables = _lexer_tables()
+    closing_of, opening_of, equals = tables.closing_of, tables.opening_of, tables.equals
+    new = _str_new
     line = first_line
     line_start = 0
-    stack: list[_Tok] = []
-    prev: str | None = None  # kind of the last emitted token ('=' for an equals sign)
-    pending_ws: _Tok | None = None
+    pos = 0  # where the next token must start (a gap is a bad character)
+    stack: list[_Tok] = []  # open brackets
+    prev: str | None = None  # kind of the last token yielded
+    ws_start = -1  # offset of a pending top-level run of spaces, -1 if none
     last: _Tok | None = None
-    while i < n:
-        m = match(source, i)
-        if m is None:
-            col = i - line_start + 1
-            char = source[i]
-            hint = "names start with a letter or '_', numbers with a digit or '.'"
-            if char in "\"'":
-                hint = "close the string on the same line"
-            elif char == ";":
-                hint = "statements end at the end of the line; put each on its own line"
-            pos = SourcePos(filename, line, col, line, col + 1)
-            raise _LexError(f"unexpected character '{char}'", pos, hint)
+    # (The token fields are set inline, as in _make_tok: this loop runs once per
+    # token of every layout.)
+    for m in tables.master.finditer(source):
+        i, j = m.span()
+        if i != pos:
+            raise _bad_character(source, pos, line, line_start, filename)
+        pos = j
         kind = m.lastgroup
-        value = m.group()
-        j = m.end()
-        col = i - line_start + 1
-        if kind == "_NL":
+        if kind == "_WS":
             if not stack:
-                pending_ws = None
+                ws_start = i
+            continue
+        if kind == "_NL":
+            value = source[i:j]
+            if not stack:
+                ws_start = -1
                 if prev is not None and prev != "_NL":
-                    last = _make_tok("_NL", "\n", line, col, col + 1, filename)
+                    last = _make_tok("_NL", "\n", line, i - line_start + 1, i, filename)
                     yield last
                     prev = "_NL"
             line += value.count("\n")
             line_start = i + value.rfind("\n") + 1
-            i = j
             continue
         if kind == "COMMENT":
-            i = j
             continue
-        if kind == "_WS":
-            if not stack:
-                pending_ws = _make_tok("_WS", value, line, col, col + len(value), filename)
-            i = j
-            continue
-        if kind == "LIT":
-            kind = literals[value]
-        tok = _make_tok(kind, value, line, col, col + len(value), filename)
-        if pending_ws is not None:
-            if prev not in (None, "_NL", "=") and value != "=":
-                yield pending_ws
-            pending_ws = None
-        if value in _OPEN and kind != "STRING":
+        assert kind is not None
+        value = source[i:j]
+        col = i - line_start + 1
+        if ws_start >= 0:
+            if prev is not None and prev != "_NL" and prev != equals and kind != equals:
+                ws = source[ws_start:i]
+                yield _make_tok("_WS", ws, line, ws_start - line_start + 1, ws_start, filename)
+            ws_start = -1
+        tok = new(_Tok, value)
+        tok.type = kind
+        tok.value = value
+        tok.line = tok.end_line = line
+        tok.column = col
+        tok.end_column = col + j - i
+        tok.start_pos = i
+        tok.end_pos = j
+        tok.file = filename
+        if kind in closing_of:
             stack.append(tok)
-        elif value in _CLOSE and kind != "STRING":
+        elif kind in opening_of:
             if not stack:
                 raise _LexError(
                     f"unmatched '{value}'",
                     _tok_pos(tok),
                     "remove it, or add the opening bracket it closes",
                 )
-            opener = stack.pop()
-            if _OPEN[str(opener)] != value:
+            open_tok = stack.pop()
+            if opening_of[kind] != open_tok.value:
                 raise _LexError(
-                    f"'{value}' does not close the '{opener!s}' opened at line "
-                    f"{opener.line}, column {opener.column}",
+                    f"'{value}' does not close the '{open_tok.value}' opened at line "
+                    f"{open_tok.line}, column {open_tok.column}",
                     _tok_pos(tok),
-                    f"close it with '{_OPEN[str(opener)]}'",
+                    f"close it with '{closing_of[open_tok.type]}'",
                 )
         yield tok
         last = tok
-        prev = "=" if value == "=" else kind
-        i = j
+        prev = kind
+    n = len(source)
+    if pos != n:
+        raise _bad_character(source, pos, line, line_start, filename)
     if stack:
-        opener = stack[-1]
+        open_tok = stack[-1]
         raise _LexError(
-            f"'{opener!s}' is never closed",
-            _tok_pos(opener),
-            f"add the matching '{_OPEN[str(opener)]}'",
+            f"'{open_tok.value}' is never closed",
+            _tok_pos(open_tok),
+            f"add the matching '{closing_of[open_tok.type]}'",
         )
     if last is not None and prev != "_NL":
-        yield _make_tok("_NL", "\n", line, n - line_start + 1, n - line_start + 2, filename)
+        yield _make_tok("_NL", "\n", line, n - line_start + 1, None, filename)
 
 
-def _fast_pos_factory():
-    """SourcePos(file, line, column, end_line, end_column), built without the
-    frozen dataclass's per-field ``object.__setattr__`` (about 3x faster; the
-    parser makes one per token). Falls back to the constructor if SourcePos ever
-    gets __slots__."""
-    if "__slots__" in SourcePos.__dict__:  # pragma: no cover - not the case today
-        return SourcePos
-    new = object.__new__
-
-    def make(file, line, column, end_line, end_column):
-        p = new(SourcePos)
-        p.__dict__.update(
-            file=file, line=line, column=column, end_line=end_line, end_column=end_column
-        )
-        return p
-
-    return make
-
-
-_new_pos = _fast_pos_factory()
+# Positions and the most frequent syntax nodes are built by filling the instance
+# dict of an uninitialised object (``_object_new(cls).__dict__``) rather than by
+# the frozen dataclass constructors, whose per-field ``object.__setattr__`` made
+# them about twice as slow: the parser builds one position and one node per value
+# token. (They are plain frozen dataclasses without __slots__;
+# tests/language/test_parser_api.py checks that the results equal the
+# constructors'.)
+_object_new = object.__new__
 
 
 def _tok_pos(tok: _Tok) -> SourcePos:
-    return _new_pos(tok.file, tok.line, tok.column, tok.end_line, tok.end_column)
+    """The position of ``tok``."""
+    p = _object_new(SourcePos)
+    d = p.__dict__
+    d["file"] = tok.file
+    d["line"] = tok.line
+    d["column"] = tok.column
+    d["end_line"] = tok.end_line
+    d["end_column"] = tok.end_column
+    return p
 
 
-def _span(first, last) -> SourcePos:
+def _span(first: Any, last: Any) -> SourcePos:
     """The span from the start of ``first`` to the end of ``last`` (tokens or
     syntax nodes)."""
-    if isinstance(first, _Tok):
-        file, line, col = first.file, first.line, first.column
-    else:
-        a = first.pos
-        file, line, col = a.file, a.line, a.column
-    if isinstance(last, _Tok):
-        return _new_pos(file, line, col, last.end_line, last.end_column)
-    b = last.pos
-    return _new_pos(file, line, col, b.end_line, b.end_column)
+    a = first if isinstance(first, _Tok) else first.pos
+    b = last if isinstance(last, _Tok) else last.pos
+    p = _object_new(SourcePos)
+    d = p.__dict__
+    d["file"] = a.file
+    d["line"] = a.line
+    d["column"] = a.column
+    d["end_line"] = b.end_line
+    d["end_column"] = b.end_column
+    return p
 
 
 # -------------------------------------------------------------------- transformer
@@ -262,6 +300,10 @@ def number_value(text: str) -> int | float | complex:
     if any(c in s for c in ".eE"):
         return float(s)
     return int(s)
+
+
+#: number_value for the parser: layouts repeat their literals (0, 1, 1m, ...).
+_number_value = functools.lru_cache(maxsize=4096)(number_value)
 
 
 def _unescape(raw: str) -> str:
@@ -284,83 +326,134 @@ def _unescape(raw: str) -> str:
 class _ToSyntax(Transformer):
     """Rule callbacks of the LALR parser: children -> immutable syntax nodes.
 
+    The parser keeps every token in the children (``keep_all_tokens``: no
+    filtering pass per rule), so the callbacks skip separators themselves.
     Stateless (positions come from the tokens, which carry their file), so one
     instance serves every parse."""
 
     # statements
-    def start(self, children):
-        return tuple(children[0]) if children else ()
+    def start(self, children: list) -> tuple:
+        # _NL? statements?
+        if children and isinstance(children[-1], list):
+            return tuple(children[-1])
+        return ()
 
-    def _list(self, children):
-        # Left-recursive list rules: (item) or (list, item); the list is private to
-        # this parse, so appending in place is safe.
-        if len(children) == 1:
+    def statements(self, children: list) -> list:
+        # statement _NL | statements statement _NL; the list is private to this
+        # parse, so appending in place is safe.
+        if len(children) == 2:
             return [children[0]]
-        children[0].append(children[-1])
+        children[0].append(children[1])
         return children[0]
 
-    statements = element_args = call_args = exprs = values = _list
+    def _list(self, children: list) -> list:
+        # Left-recursive list rules: item | list SEPARATOR item.
+        if len(children) == 1:
+            return [children[0]]
+        children[0].append(children[2])
+        return children[0]
 
-    def element(self, children):
-        kind, name, *rest = children
-        args = rest[0] if rest else ()
+    element_args = call_args = exprs = values = _list
+
+    def element(self, children: list) -> ElementStmt:
+        # KIND _WS NAME (_WS element_args)?
+        kind, name = children[0], children[2]
+        args = children[4] if len(children) > 3 else ()
         return ElementStmt(
-            kind=str(kind),
-            name=str(name).lstrip("&"),
+            kind=kind.value,
+            name=name.value.lstrip("&"),
             args=tuple(args),
             pos=_span(kind, args[-1] if args else name),
             kind_pos=_tok_pos(kind),
             name_pos=_tok_pos(name),
         )
 
-    def command(self, children):
-        name, _lpar, *rest, rpar = children
+    def command(self, children: list) -> CommandStmt:
+        # NAME LPAR (call_args ","?)? RPAR
+        name, rpar = children[0], children[-1]
         return CommandStmt(
-            name=str(name),
-            args=tuple(rest[0]) if rest else (),
+            name=name.value,
+            args=tuple(children[2]) if len(children) > 3 else (),
             pos=_span(name, rpar),
             name_pos=_tok_pos(name),
         )
 
-    def positional(self, children):
+    # (The frequent nodes are built fast, see _object_new; tok.value is the
+    # token's text as a plain str, cheaper than str(tok).)
+    def positional(self, children: list) -> Arg:
         (value,) = children
-        return Arg(key=None, value=value, pos=value.pos)
+        arg = _object_new(Arg)
+        d = arg.__dict__
+        d["key"] = None
+        d["value"] = value
+        d["pos"] = value.pos
+        d["key_pos"] = None
+        return arg
 
-    def keyword(self, children):
-        key, value = children
-        return Arg(key=str(key), value=value, pos=_span(key, value), key_pos=_tok_pos(key))
+    def keyword(self, children: list) -> Arg:
+        key, _eq, value = children
+        arg = _object_new(Arg)
+        d = arg.__dict__
+        d["key"] = key.value
+        d["value"] = value
+        d["pos"] = _span(key, value)
+        d["key_pos"] = _tok_pos(key)
+        return arg
 
     # expressions
-    def number(self, children):
+    def number(self, children: list) -> Number:
         (tok,) = children
-        return Number(_tok_pos(tok), number_value(str(tok)), str(tok))
+        node = _object_new(Number)
+        d = node.__dict__
+        d["pos"] = _tok_pos(tok)
+        d["value"] = _number_value(tok.value)
+        d["text"] = tok.value
+        return node
 
-    def name(self, children):
+    def name(self, children: list) -> Name:
         (tok,) = children
-        return Name(_tok_pos(tok), str(tok).lstrip("&"))
+        node = _object_new(Name)
+        d = node.__dict__
+        d["pos"] = _tok_pos(tok)
+        d["name"] = tok.value.lstrip("&")
+        return node
 
-    def string(self, children):
+    def string(self, children: list) -> String:
         (tok,) = children
-        return String(_tok_pos(tok), _unescape(str(tok)))
+        return String(_tok_pos(tok), _unescape(tok.value))
 
-    def array(self, children):
-        lsqb, *rest, rsqb = children
-        return Array(_span(lsqb, rsqb), tuple(rest[0]) if rest else ())
+    def array(self, children: list) -> Array:
+        # LSQB (values ","?)? RSQB
+        lsqb, rsqb = children[0], children[-1]
+        return Array(_span(lsqb, rsqb), tuple(children[1]) if len(children) > 2 else ())
 
-    def call(self, children):
-        func, _lpar, *rest, rpar = children
-        args = tuple(rest[0]) if rest else ()
-        return Call(_span(func, rpar), str(func), args, _tok_pos(func))
+    def call(self, children: list) -> Call:
+        # NAME LPAR exprs? RPAR
+        func, rpar = children[0], children[-1]
+        args = tuple(children[2]) if len(children) > 3 else ()
+        return Call(_span(func, rpar), func.value, args, _tok_pos(func))
 
-    def paren(self, children):
+    def paren(self, children: list) -> Any:
         lpar, expr, rpar = children
         # The parenthesised expression spans its parentheses (for error carets).
         return replace(expr, pos=_span(lpar, rpar))
 
-    def _binary(op):
-        def rule(self, children):
-            left, right = children
-            return Binary(_span(left, right), op, left, right)
+    # The one-child alternatives of the precedence levels (expr: term, term:
+    # factor, factor: atom, atom: array) pass their child through; itemgetter is a
+    # C callable, so these most frequent reductions cost no Python call.
+    expr = term = factor = atom = staticmethod(itemgetter(0))
+
+    @staticmethod
+    def _binary(op: str) -> Any:
+        def rule(self: _ToSyntax, children: list) -> Binary:
+            left, _op, right = children
+            node = _object_new(Binary)
+            d = node.__dict__
+            d["pos"] = _span(left, right)
+            d["op"] = op
+            d["left"] = left
+            d["right"] = right
+            return node
 
         return rule
 
@@ -370,26 +463,63 @@ class _ToSyntax(Transformer):
     div = _binary("/")
     floordiv = _binary("//")
     pow = _binary("**")
-    del _binary
 
-    def neg(self, children):
+    def neg(self, children: list) -> Unary:
         sign, operand = children
         return Unary(_span(sign, operand), "-", operand)
 
-    def pos(self, children):
+    def pos(self, children: list) -> Unary:
         sign, operand = children
         return Unary(_span(sign, operand), "+", operand)
 
 
 # -------------------------------------------------------------------------- parser
+#: The file name and first line number of the text being parsed, for the lexer
+#: (lark hands a custom lexer only the text).
+_ORIGIN: ContextVar[tuple[str, int]] = ContextVar("modesim_layout_origin")
+
+
+class _KatScriptLexer(Lexer):
+    """The lexer lark runs (``Lark(lexer=_KatScriptLexer)``): :func:`tokenize`
+    for the file and first line that :func:`_parse_statements` set in
+    ``_ORIGIN``.
+
+    It uses lark's plain custom-lexer interface (``lex(text)``), the same from
+    lark 1.1 to 1.3. The terminals are read from the grammar by
+    :func:`_lexer_tables`, so the configuration lark passes is not needed."""
+
+    def __init__(self, lexer_conf: object) -> None:
+        pass
+
+    def lex(self, data: str) -> Iterator[Token]:  # type: ignore[override]
+        filename, first_line = _ORIGIN.get()
+        # The whole text is lexed first (that is about 10 % faster than handing
+        # lark the generator, whose frames would alternate with lark's). A lexical
+        # error is raised after the tokens before it, where a lazy lexer raises
+        # it, so that a syntax error earlier in the text is still reported first.
+        tokens: list[Token] = []
+        try:
+            tokens.extend(tokenize(data, filename, first_line))
+        except _LexError as exc:
+            return _tokens_then_raise(tokens, exc)
+        return iter(tokens)
+
+
+def _tokens_then_raise(tokens: list[Token], exc: _LexError) -> Iterator[Token]:
+    yield from tokens
+    raise exc
+
+
 @functools.lru_cache(maxsize=1)
 def _lark() -> Lark:
-    """The LALR parser with the syntax-tree callbacks, built once per process."""
+    """The LALR parser with the custom lexer and the syntax-tree callbacks, built
+    once per process."""
     return Lark(
         grammar_text(),
         parser="lalr",
-        lexer="basic",
+        lexer=_KatScriptLexer,
         transformer=_ToSyntax(),
+        keep_all_tokens=True,
     )
 
 
@@ -429,7 +559,7 @@ def _expected_words(expected: set[str]) -> str:
     return ", ".join(rest[:-1]) + " or " + rest[-1]
 
 
-def _describe_token(tok: _Tok) -> str:
+def _describe_token(tok: Token) -> str:
     if tok.type == "_WS":
         return "space"
     if tok.type == "_NL":
@@ -457,6 +587,7 @@ def _syntax_diagnostic(exc: _SyntaxError, source: str, filename: str) -> Diagnos
         line = max(1, source.count("\n") + 1)
         pos = SourcePos(filename, line, len(_line_text(source, line)) + 1)
     else:
+        assert isinstance(tok, _Tok)  # only lark's end-of-input token is not ours
         pos = _tok_pos(tok)
     expected = set(exc.expected) - {"$END"}
     text = _line_text(source, pos.line)
@@ -561,138 +692,22 @@ class _SyntaxError(Exception):
     """The parser met ``token`` where it expected one of ``expected`` (terminal
     names)."""
 
-    def __init__(self, token: _Tok, expected: set[str]):
+    def __init__(self, token: Token, expected: set[str]):
         super().__init__(str(token))
         self.token = token
         self.expected = expected
 
 
-@functools.lru_cache(maxsize=1)
-def _tables():
-    """lark's LALR tables and rule callbacks for a direct driver, or None when this
-    lark version lays them out differently (then the public interactive parser is
-    used, about twice as slow)."""
+def _run_parser(text: str, filename: str, first_line: int) -> tuple:
+    """The statements of ``text`` (lark's LALR parser over :func:`tokenize`);
+    ``_LexError`` or ``_SyntaxError`` on bad input."""
+    origin = _ORIGIN.set((filename, first_line))
     try:
-        from lark.parsers.lalr_analysis import Shift
-
-        inner = _lark().parser.parser.parser
-        table = inner.parse_table
-        # Plain-str keys (lark's are Token objects with a Python-level __eq__, which
-        # dominated the lookups) and, per reduction, (size, callback, goto symbol).
-        states = {
-            state: {
-                str(sym): (action is Shift, arg if action is Shift else _reduction(arg))
-                for sym, (action, arg) in row.items()
-            }
-            for state, row in table.states.items()
-        }
-        callbacks = inner.callbacks
-        states = {
-            state: {
-                sym: (
-                    is_shift,
-                    arg if is_shift else (arg[0], callbacks[arg[2]], arg[1], arg[2].expansion),
-                )
-                for sym, (is_shift, arg) in row.items()
-            }
-            for state, row in states.items()
-        }
-        return states, table.start_states["start"], table.end_states["start"]
-    except (AttributeError, ImportError, KeyError):  # pragma: no cover - other lark layouts
-        return None
-
-
-def _reduction(rule) -> tuple:
-    # A '?rule' alternative with one non-terminal child returns that child
-    # unchanged (lark's ExpandSingleChild): mark it so that the driver skips the
-    # callback (size 0 below means "pass the top value through").
-    passthrough = (
-        rule.options.expand1
-        and len(rule.expansion) == 1
-        and not rule.expansion[0].is_term
-        and rule.alias is None
-    )
-    return (0 if passthrough else len(rule.expansion)), str(rule.origin.name), rule
-
-
-def _drive(tokens: Iterator[_Tok]) -> tuple:
-    """Run the LALR(1) automaton over ``tokens`` (the same shift/reduce loop as
-    lark's, without its per-token bookkeeping) and return the start rule's value."""
-    tables = _tables()
-    if tables is None:  # pragma: no cover - other lark layouts
-        return _drive_interactive(tokens)
-    states, start, end = tables
-    state_stack = [start]
-    value_stack: list = []
-    last = None
-    for tok in tokens:
-        last = tok
-        kind = tok.type
-        while True:
-            row = states[state_stack[-1]]
-            try:
-                is_shift, arg = row[kind]
-            except KeyError:
-                raise _SyntaxError(tok, {k for k in row if k.isupper()}) from None
-            if is_shift:
-                state_stack.append(arg)
-                value_stack.append(tok)
-                break
-            size, callback, goto, expansion = arg
-            if size:
-                children = value_stack[-size:]
-                del state_stack[-size:]
-                del value_stack[-size:]
-                value_stack.append(callback(children))
-            elif expansion:
-                # Single-child pass-through: the value stays, only the state changes.
-                state_stack.pop()
-            else:
-                value_stack.append(callback([]))
-            state_stack.append(states[state_stack[-1]][goto][1])
-    eof = (
-        _make_tok("$END", "", 1, 1, 1, "")
-        if last is None
-        else _make_tok("$END", "", last.line, last.end_column, last.end_column, last.file)
-    )
-    while True:
-        row = states[state_stack[-1]]
-        try:
-            is_shift, arg = row["$END"]
-        except KeyError:
-            raise _SyntaxError(eof, {k for k in row if k.isupper()}) from None
-        size, callback, goto, expansion = arg
-        if size:
-            children = value_stack[-size:]
-            del state_stack[-size:]
-            del value_stack[-size:]
-            value_stack.append(callback(children))
-        elif expansion:
-            state_stack.pop()
-        else:
-            value_stack.append(callback([]))
-        new_state = states[state_stack[-1]][goto][1]
-        state_stack.append(new_state)
-        if new_state == end:
-            return value_stack[-1]
-
-
-def _drive_interactive(tokens: Iterator[_Tok]) -> tuple:  # pragma: no cover
-    from lark import Token
-
-    parser = _lark().parse_interactive()
-    last = None
-    for tok in tokens:
-        lt = Token(tok.type, str(tok), None, tok.line, tok.column, tok.end_line, tok.end_column)
-        try:
-            parser.feed_token(lt)
-        except UnexpectedToken as exc:
-            raise _SyntaxError(tok, set(exc.expected)) from None
-        last = lt
-    try:
-        return parser.feed_eof(last)
+        return cast(tuple, _lark().parse(text))
     except UnexpectedToken as exc:
-        raise _SyntaxError(_make_tok("$END", "", 1, 1, 1, ""), set(exc.expected)) from None
+        raise _SyntaxError(exc.token, set(exc.expected)) from None
+    finally:
+        _ORIGIN.reset(origin)
 
 
 def _parse_statements(
@@ -702,7 +717,7 @@ def _parse_statements(
     a tuple of statements, raising ModesimError (one diagnostic) on bad syntax."""
     source = text if source is None else source
     try:
-        return _drive(tokenize(text, filename, first_line))
+        return _run_parser(text, filename, first_line)
     except _LexError as exc:
         raise ModesimError(exc.diagnostic, source) from None
     except _SyntaxError as exc:
@@ -719,10 +734,10 @@ def _parse_statements(
         raise ModesimError(diag, source) from None
 
 
-def _unclosed_before(text: str, filename: str, first_line: int, bad: _Tok) -> _Tok | None:
+def _unclosed_before(text: str, filename: str, first_line: int, bad: Token) -> _Tok | None:
     """The innermost bracket still open at token ``bad`` if it was opened on an
     earlier line (then a forgotten closing bracket is the likely mistake)."""
-    if bad.type == "$END":
+    if not isinstance(bad, _Tok):  # lark's end-of-input token
         return None
     stack: list[_Tok] = []
     try:

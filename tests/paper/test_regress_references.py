@@ -62,7 +62,16 @@ def test_a_tampered_reference_fails(tmp_path):
 def test_update_restores_a_tampered_reference(tmp_path):
     shutil.copytree(PAPER, tmp_path / "paper")
     shutil.copytree(REFERENCE, tmp_path / "reference")
+    # The stored references were computed on another machine: this one's BLAS and
+    # numpy round differently (about 1e-19 absolute, 1e-13 relative), which --update
+    # reports as "changed ... (within tolerance)". Refresh the copy here first, so
+    # that "unchanged" below means untouched by the tampering.
+    refresh = regress(tmp_path / "reference", "--update")
+    assert refresh.exit_code == 0, refresh.output
+    assert "beyond its tolerance" not in refresh.output
     target = tmp_path / "reference" / "thermal_lens.h5"
+    with h5py.File(target) as f:
+        refreshed = f["outputs/MM"][()]
     with h5py.File(target, "r+") as f:
         f["outputs/MM"][0] = 0.5
     r = regress(tmp_path / "reference", "--update")
@@ -70,6 +79,6 @@ def test_update_restores_a_tampered_reference(tmp_path):
     assert "thermal_lens: MM changed by up to" in r.output
     assert "beyond its tolerance" in r.output
     assert "mode_converter: unchanged" in r.output
-    with h5py.File(target) as f, h5py.File(REFERENCE / "thermal_lens.h5") as g:
-        assert np.array_equal(f["outputs/MM"][()], g["outputs/MM"][()])
+    with h5py.File(target) as f:
+        assert np.array_equal(f["outputs/MM"][()], refreshed)
     assert regress(tmp_path / "reference").exit_code == 0

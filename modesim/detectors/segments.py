@@ -144,13 +144,15 @@ def interval_overlaps(nmax: int, lo: np.ndarray | float, hi: np.ndarray | float)
     J[a, b] = (W_ab(hi) - W_ab(lo)) / (2 (a - b)) with the Wronskian
     W_ab = phi_a phi_b' - phi_b phi_a'. Shape (*shape, nmax+1, nmax+1).
     """
-    lo, hi = np.broadcast_arrays(np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64))
-    shape = lo.shape
-    lo = lo.reshape(-1)
-    hi = np.maximum(hi.reshape(-1), lo)
+    lo_b, hi_b = np.broadcast_arrays(
+        np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+    )
+    shape = lo_b.shape
+    a_lo = lo_b.reshape(-1)
+    a_hi = np.maximum(hi_b.reshape(-1), a_lo)
     size = nmax + 1
-    f, df = _values_and_slopes(nmax, np.concatenate([lo, hi]))
-    q = lo.size
+    f, df = _values_and_slopes(nmax, np.concatenate([a_lo, a_hi]))
+    q = a_lo.size
     # A = phi(hi) (x) phi'(hi) - phi(lo) (x) phi'(lo) as one batched product over the two ends;
     # then W(hi) - W(lo) = A - A^T.
     ends_f = np.stack([f[q:], -f[:q]], axis=2)  # (q, size, 2)
@@ -159,8 +161,8 @@ def interval_overlaps(nmax: int, lo: np.ndarray | float, hi: np.ndarray | float)
     out = a - a.transpose(0, 2, 1)
     out *= _inverse_differences(nmax)
     idx = np.arange(size)
-    out[:, idx, idx] = _diagonal(nmax, lo, f[:q]) - _diagonal(nmax, hi, f[q:])
-    out[hi <= lo] = 0.0  # exactly empty (the batched product may round to ~1e-19 instead)
+    out[:, idx, idx] = _diagonal(nmax, a_lo, f[:q]) - _diagonal(nmax, a_hi, f[q:])
+    out[a_hi <= a_lo] = 0.0  # exactly empty (the batched product may round to ~1e-19 instead)
     return out.reshape(*shape, size, size)
 
 
@@ -489,11 +491,11 @@ def _assemble(key: tuple[tuple[int, int], ...], pieces: list[_Piece]) -> np.ndar
         xw = x * w
         inner = interval_overlaps(ni, lo, hi)  # (Q, ni+1, ni+1)
         upper, blocks = _plan(key, axis)
-        half = np.zeros(size * size)
+        flat = np.zeros(size * size)
         for rows_a, rows_b, d_count, src, dst in blocks:
             cols = inner[:, :, :d_count].reshape(t.size, (ni + 1) * d_count)
-            half[dst] = ((x[rows_a] * xw[rows_b]) @ cols).ravel()[src]
-        half = half.reshape(size, size)
+            flat[dst] = ((x[rows_a] * xw[rows_b]) @ cols).ravel()[src]
+        half = flat.reshape(size, size)
         out += np.where(upper, half, half.T)
     return 0.5 * (out + out.T)
 

@@ -1,4 +1,5 @@
-"""Trace-only detectors: ``bp``, ``gouy``, ``mmd`` and ``cp`` (no fields needed).
+"""Trace-only detectors ``bp``, ``gouy``, ``mmd`` and ``cp``: their declarations, outputs
+and evaluation from the traced beam (no fields needed).
 
 Definitions and units are FINESSE 3's, so outputs compare one to one:
 
@@ -20,28 +21,49 @@ Definitions and units are FINESSE 3's, so outputs compare one to one:
     length, m), loss, finesse, fsr (Hz), fwhm (Hz), pole (Hz), tau (s), abcd (2x2),
     g/stability, gouy (round-trip, deg), modesep (Hz), resolution, and at the cavity's
     source node q, w, w0, z, zr, div, rc, s (as for bp).
+
+What they read from the trace (q per node, the indices, the cavities' properties, the
+network's couplings and paths, the Gouy phase per space edge) is described by the
+protocols of :mod:`modesim.detectors.base` and read from the trace object passed in.
 """
 
 from __future__ import annotations
 
+import abc
 import itertools
 import math
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-# The properties each detector accepts are declared once, with the detector.
-from modesim.elements.detectors import BEAM_PROPERTIES, CAVITY_PROPERTIES
+from modesim.detectors.base import (
+    NODE,
+    Cavity,
+    OutputSpec,
+    PointView,
+    PointwiseDetector,
+    Problem,
+    Trace,
+)
+from modesim.elements.spec import ElementSpec, ParamSpec
 from modesim.errors import ModesimError, did_you_mean
-from modesim.model.core import Detector, Model
 from modesim.optics import abcd, gaussian
-from modesim.trace.cavity import CavityProperties
-from modesim.trace.tracer import BeamTrace
+
+if TYPE_CHECKING:
+    from modesim.model.core import Detector, Model
 
 __all__ = [
     "BEAM_PROPERTIES",
+    "BP",
+    "BP_TYPE",
     "CAVITY_PROPERTIES",
+    "CP",
+    "CP_TYPE",
+    "GOUY",
+    "GOUY_TYPE",
+    "MMD",
+    "MMD_TYPE",
     "accumulated_gouy",
     "beam_property",
     "cavity_property",
@@ -51,7 +73,105 @@ __all__ = [
     "output_units",
 ]
 
+#: The properties ``bp`` accepts.
+BEAM_PROPERTIES = ("w", "w0", "z", "zr", "gouy", "div", "rc", "s", "q")
+#: The properties ``cp`` accepts.
+CAVITY_PROPERTIES = (
+    "length",
+    "l",
+    "loss",
+    "finesse",
+    "fsr",
+    "fwhm",
+    "pole",
+    "tau",
+    "abcd",
+    "g",
+    "stability",
+    "gouy",
+    "modesep",
+    "resolution",
+    "q",
+    "w",
+    "w0",
+    "z",
+    "zr",
+    "div",
+    "rc",
+    "s",
+)
 
+_DIRECTION = ParamSpec(
+    "direction", "enum", "", "x", "Plane: x (tangential) or y (sagittal).", allowed=("x", "y")
+)
+_Q_AS_BP = ParamSpec("q_as_bp", "bool", "", False, "Return q as a beam-parameter object.")
+
+BP = ElementSpec(
+    "bp",
+    "detector",
+    (
+        NODE,
+        ParamSpec("prop", "enum", "", doc="Beam property.", allowed=BEAM_PROPERTIES),
+        _DIRECTION,
+        _Q_AS_BP,
+    ),
+    aliases=("beam_property_detector",),
+    doc="A property of the traced beam at a node (w, w0, z, zr, gouy, div, rc, s, q).",
+)
+
+GOUY = ElementSpec(
+    "gouy",
+    "detector",
+    (
+        ParamSpec("from_node", "node", "", None, "Start of the path.", keyword_only=True),
+        ParamSpec("to_node", "node", "", None, "End of the path.", keyword_only=True),
+        ParamSpec(
+            "via_node",
+            "node",
+            "",
+            None,
+            "A node the path must pass.",
+            keyword_only=True,
+            aliases=("via",),
+        ),
+        ParamSpec(
+            "direction", "enum", "", "x", "Plane: x or y.", allowed=("x", "y"), keyword_only=True
+        ),
+    ),
+    varargs=ParamSpec("spaces", "space", "", None, "Spaces to sum over (instead of a path)."),
+    doc="Accumulated Gouy phase (deg) over a sequence of spaces (positional) or along "
+    "the path from_node -> to_node.",
+)
+
+MMD = ElementSpec(
+    "mmd",
+    "detector",
+    (
+        ParamSpec("node1", "node", "", doc="Node the beam comes from."),
+        ParamSpec("node2", "node", "", doc="Node the beam goes to."),
+        _DIRECTION,
+        ParamSpec(
+            "percent", "bool", "", False, "Give the mismatch in percent.", aliases=("in_percent",)
+        ),
+    ),
+    doc="Mode mismatch between the beam propagated node1 -> node2 and the beam traced at node2.",
+)
+
+CP = ElementSpec(
+    "cp",
+    "detector",
+    (
+        ParamSpec("cavity", "element", "", doc="The cavity.", allowed=("cavity",)),
+        ParamSpec("prop", "enum", "", doc="Cavity property.", allowed=CAVITY_PROPERTIES),
+        _DIRECTION,
+        _Q_AS_BP,
+    ),
+    aliases=("cavity_property_detector",),
+    doc="A property of a cavity (fsr, finesse, gouy, g, q, w0, ...).",
+)
+
+
+# ----------------------------------------------------------------------------- kernels
 def beam_property(q: complex | np.ndarray, prop: str, lambda0: float, nr: float = 1.0) -> Any:
     """The ``bp`` property ``prop`` of beam parameter(s) q (see module doc for units)."""
     p = prop.lower()
@@ -77,7 +197,7 @@ def beam_property(q: complex | np.ndarray, prop: str, lambda0: float, nr: float 
     return float(v) if np.ndim(v) == 0 else v
 
 
-def cavity_property(cp: CavityProperties, prop: str, plane: str, lambda0: float) -> Any:
+def cavity_property(cp: Cavity, prop: str, plane: str, lambda0: float) -> Any:
     """The ``cp`` property ``prop`` of a cavity in plane 'x' or 'y'."""
     p = prop.lower()
     scalars = {
@@ -112,13 +232,13 @@ def cavity_property(cp: CavityProperties, prop: str, plane: str, lambda0: float)
     )
 
 
-def accumulated_gouy(trace: BeamTrace, edges: Sequence[tuple[str, str]], plane: str) -> float:
+def accumulated_gouy(trace: Trace, edges: Sequence[tuple[str, str]], plane: str) -> float:
     """Sum of the Gouy phases (deg) of the traced beam over space edges (source, target),
     each in its direction of travel; non-space edges contribute nothing."""
     i = 0 if plane == "x" else 1
     total = 0.0
     for e in edges:
-        g = trace.space_gouy.get(tuple(e))
+        g = trace.space_gouy.get((e[0], e[1]))
         if g is not None:
             # FINESSE 3 takes |psi2 - psi1|; a space of positive length gives psi2 > psi1.
             total += abs(g[i])
@@ -126,12 +246,12 @@ def accumulated_gouy(trace: BeamTrace, edges: Sequence[tuple[str, str]], plane: 
 
 
 def mode_mismatch(
-    trace: BeamTrace, node1: str, node2: str, plane: str = "x", percent: bool = False
+    trace: Trace, node1: str, node2: str, plane: str = "x", percent: bool = False
 ) -> float:
     """``mmd``: mismatch at the component coupling node1 (input) -> node2 (output),
     |q1' - q2|^2 / |q1' - conj(q2)|^2 with q1' = ABCD(q1); times 100 if ``percent``."""
     net = trace.network
-    if not net.has_edge(node1, node2) or net.edge(node1, node2).kind == "space":
+    if not net.has_edge(node1, node2) or net.edge(node1, node2).is_propagation:
         raise ModesimError.at(
             f"mmd: {node1} -> {node2} is not a coupling through a component",
             None,
@@ -149,38 +269,15 @@ def _node(name: str, default_dir: str) -> str:
     return name if name.endswith((".i", ".o")) else f"{name}.{default_dir}"
 
 
-def compute(trace: BeamTrace, model: Model, det: Detector) -> Any:
-    """The output of a trace-only detector (kind bp, gouy, mmd or cp) for ``trace``."""
-    p = det.params
-    plane = str(p.get("direction") or "x")
-    try:
-        if det.kind == "bp":
-            node = _node(det.node or str(p.get("node")), "o")
-            return beam_property(
-                trace.q(node, plane), str(p["prop"]), trace.lambda0, trace.nr[node]
-            )
-        if det.kind == "cp":
-            cav = str(p["cavity"])
-            if cav not in trace.cavities:
-                raise ModesimError.at(f"cp '{det.name}': no cavity '{cav}'", det.pos)
-            return cavity_property(trace.cavities[cav], str(p["prop"]), plane, trace.lambda0)
-        if det.kind == "mmd":
-            n1 = _node(str(p["node1"]), "i")
-            n2 = _node(str(p["node2"]), "o")
-            return mode_mismatch(trace, n1, n2, plane, bool(p.get("percent", False)))
-        if det.kind == "gouy":
-            return accumulated_gouy(trace, _gouy_edges(trace, model, det), plane)
-    except ModesimError as exc:
-        if exc.diagnostics and exc.diagnostics[0].pos is None and det.pos is not None:
-            d = exc.diagnostics[0]
-            raise ModesimError.at(
-                f"{det.kind} '{det.name}': {d.message}", det.pos, d.suggestion
-            ) from None
-        raise
-    raise ModesimError.at(f"'{det.kind}' is not a trace-only detector", det.pos)
+def _plane(det: Detector) -> str:
+    return str(det.params.get("direction") or "x")
 
 
-def _gouy_edges(trace: BeamTrace, model: Model, det: Detector) -> list[tuple[str, str]]:
+def _prop(det: Detector) -> str:
+    return str(det.params.get("prop", "")).lower()
+
+
+def _gouy_edges(trace: Trace, model: Model, det: Detector) -> list[tuple[str, str]]:
     p = det.params
     spaces = p.get("spaces") or ()
     if isinstance(spaces, str):
@@ -188,9 +285,8 @@ def _gouy_edges(trace: BeamTrace, model: Model, det: Detector) -> list[tuple[str
     if spaces:
         out = []
         for name in spaces:
-            sp = model.components.get(str(name))
             link = next((lk for lk in model.links if lk.space == str(name)), None)
-            if sp is None or sp.kind != "space" or link is None:
+            if link is None:
                 raise ModesimError.at(f"no space named '{name}'", det.pos)
             out.append((f"{link.a[0]}.{link.a[1]}.o", f"{link.b[0]}.{link.b[1]}.i"))
         return out
@@ -211,18 +307,6 @@ def _gouy_edges(trace: BeamTrace, model: Model, det: Detector) -> list[tuple[str
             raise ModesimError.at(f"no optical path from {a} to {b}", det.pos)
         nodes += seg[1:]
     return list(itertools.pairwise(nodes))
-
-
-def evaluate(det: Detector, model: Model, trace: BeamTrace | None) -> Any:
-    """:func:`compute` with the argument order of modesim.detectors.outputs; ModesimError
-    when the layout has nothing to trace from."""
-    if trace is None:
-        raise ModesimError.at(
-            f"{det.kind} '{det.name}' needs a beam trace but the layout has no gauss or cavity",
-            det.pos,
-            "add a gauss beam or a cavity",
-        )
-    return compute(trace, model, det)
 
 
 _BP_UNITS = {
@@ -254,18 +338,156 @@ _CP_UNITS = {
 }
 
 
+# ----------------------------------------------------------------------------- types
+class TraceDetector(PointwiseDetector, abstract=True):
+    """A detector computed from the traced beam alone (:meth:`compute`)."""
+
+    node_param: ClassVar[str | None] = None
+
+    def needs_trace(self, det: Detector) -> bool:
+        return True
+
+    @abc.abstractmethod
+    def compute(self, trace: Trace, model: Model, det: Detector) -> Any:
+        """The output of ``det`` for ``trace`` (ModesimError without a position for a
+        problem of its parameters: :meth:`evaluate_on` adds the detector's)."""
+
+    def evaluate_on(self, trace: Trace, model: Model, det: Detector) -> Any:
+        """:meth:`compute`, a user error naming the detector at its position."""
+        try:
+            return self.compute(trace, model, det)
+        except ModesimError as exc:
+            if exc.diagnostics and exc.diagnostics[0].pos is None and det.pos is not None:
+                d = exc.diagnostics[0]
+                raise ModesimError.at(
+                    f"{det.kind} '{det.name}': {d.message}", det.pos, d.suggestion
+                ) from None
+            raise
+
+    def field_nodes(self, det: Detector) -> tuple[str, ...]:
+        return ()
+
+    def collect(self, det: Detector, point: PointView) -> Any:
+        # Everything is known from the trace: the sample is the value.
+        return self.evaluate_on(point.require_trace(det), point.model, det)
+
+    def value(self, sample: Any, fields: Mapping[str, np.ndarray]) -> Any:
+        return sample
+
+
+class BeamPropertyDetector(TraceDetector):
+    """``bp``: a property of the traced beam at its node."""
+
+    spec = BP
+    node_param = "node"
+
+    def outputs(self, det: Detector, modes: np.ndarray) -> tuple[OutputSpec, ...]:
+        prop = _prop(det)
+        dtype = "complex128" if prop == "q" else "float64"
+        return (self.output(det, _BP_UNITS.get(prop, ""), dtype),)
+
+    def compute(self, trace: Trace, model: Model, det: Detector) -> Any:
+        node = _node(det.node or str(det.params.get("node")), "o")
+        return beam_property(
+            trace.q(node, _plane(det)), str(det.params["prop"]), trace.lambda0, trace.nr[node]
+        )
+
+
+class GouyDetector(TraceDetector):
+    """``gouy``: the Gouy phase (deg) accumulated along a path or over spaces."""
+
+    spec = GOUY
+
+    def check_params(self, params: Mapping[str, Any]) -> tuple[Problem, ...]:
+        has_path = any(params.get(k) is not None for k in ("from_node", "to_node", "via_node"))
+        spaces = params.get("spaces", ())
+        if spaces and has_path:
+            return (Problem("give either spaces or from_node/to_node, not both"),)
+        if not spaces and not has_path:
+            return (
+                Problem(
+                    "give a list of spaces or from_node=... to_node=...",
+                    hint="e.g. gouy g1 from_node=l1.p1.o to_node=m1.p1.i",
+                ),
+            )
+        if has_path and (params.get("from_node") is None or params.get("to_node") is None):
+            return (Problem("a path needs both from_node and to_node"),)
+        return ()
+
+    def outputs(self, det: Detector, modes: np.ndarray) -> tuple[OutputSpec, ...]:
+        return (self.output(det, "deg"),)
+
+    def compute(self, trace: Trace, model: Model, det: Detector) -> Any:
+        return accumulated_gouy(trace, _gouy_edges(trace, model, det), _plane(det))
+
+
+class ModeMismatchDetector(TraceDetector):
+    """``mmd``: the mismatch (fraction or percent) at a component coupling."""
+
+    spec = MMD
+
+    def outputs(self, det: Detector, modes: np.ndarray) -> tuple[OutputSpec, ...]:
+        return (self.output(det, "%" if det.params.get("percent") else ""),)
+
+    def compute(self, trace: Trace, model: Model, det: Detector) -> Any:
+        p = det.params
+        n1 = _node(str(p["node1"]), "i")
+        n2 = _node(str(p["node2"]), "o")
+        return mode_mismatch(trace, n1, n2, _plane(det), bool(p.get("percent", False)))
+
+
+class CavityPropertyDetector(TraceDetector):
+    """``cp``: a property of a traced cavity (``abcd``: a 2x2 array per point)."""
+
+    spec = CP
+
+    def outputs(self, det: Detector, modes: np.ndarray) -> tuple[OutputSpec, ...]:
+        prop = _prop(det)
+        units = _CP_UNITS.get(prop, _BP_UNITS.get(prop, ""))
+        dtype = "complex128" if prop == "q" else "float64"
+        return (self.output(det, units, dtype, (2, 2) if prop == "abcd" else ()),)
+
+    def compute(self, trace: Trace, model: Model, det: Detector) -> Any:
+        cav = str(det.params["cavity"])
+        if cav not in trace.cavities:
+            raise ModesimError.at(f"cp '{det.name}': no cavity '{cav}'", det.pos)
+        return cavity_property(
+            trace.cavities[cav], str(det.params["prop"]), _plane(det), trace.lambda0
+        )
+
+
+BP_TYPE = BeamPropertyDetector()
+GOUY_TYPE = GouyDetector()
+MMD_TYPE = ModeMismatchDetector()
+CP_TYPE = CavityPropertyDetector()
+
+_TYPES: dict[str, TraceDetector] = {t.name: t for t in (BP_TYPE, GOUY_TYPE, MMD_TYPE, CP_TYPE)}
+
+
+def _type_of(det: Detector) -> TraceDetector:
+    t = _TYPES.get(det.kind)
+    if t is None:
+        raise ModesimError.at(f"'{det.kind}' is not a trace-only detector", det.pos)
+    return t
+
+
+def compute(trace: Trace, model: Model, det: Detector) -> Any:
+    """The output of a trace-only detector (bp, gouy, mmd or cp) for ``trace``."""
+    return _type_of(det).evaluate_on(trace, model, det)
+
+
+def evaluate(det: Detector, model: Model, trace: Trace | None) -> Any:
+    """:func:`compute`; ModesimError when the layout has nothing to trace from."""
+    if trace is None:
+        raise ModesimError.at(
+            f"{det.kind} '{det.name}' needs a beam trace but the layout has no gauss or cavity",
+            det.pos,
+            "add a gauss beam or a cavity",
+        )
+    return compute(trace, model, det)
+
+
 def output_units(det: Detector) -> tuple[str, str]:
-    """(units, numpy dtype name) of a trace-only detector's output. ``cp ... abcd`` is a
-    2x2 float array per point."""
-    p = det.params
-    if det.kind == "gouy":
-        return "deg", "float64"
-    if det.kind == "mmd":
-        return ("%" if p.get("percent") else ""), "float64"
-    prop = str(p.get("prop", "")).lower()
-    dtype = "complex128" if prop == "q" else "float64"
-    if det.kind == "bp":
-        return _BP_UNITS.get(prop, ""), dtype
-    if det.kind == "cp":
-        return _CP_UNITS.get(prop, _BP_UNITS.get(prop, "")), dtype
-    raise ModesimError.at(f"'{det.kind}' is not a trace-only detector", det.pos)
+    """(units, numpy dtype name) of a trace-only detector's output (its declaration)."""
+    spec = _type_of(det).outputs(det, np.zeros((0, 2), dtype=int))[0]
+    return spec.units, spec.dtype

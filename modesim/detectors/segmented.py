@@ -1,5 +1,7 @@
-r"""Segmented photodiodes: which beat matrices a qpd, bpd or split pd produces, and how the
-outputs combine them.
+r"""Segmented photodiodes: the ``qpd`` and ``bpd`` detector types, the photodiode family
+they share with pd/pd1/pd2 (:class:`Photodiode`: a segment geometry or none, a demodulation
+chain, batched evaluation), and which beat matrices a qpd, bpd or split pd produces and how
+the outputs combine them.
 
 A segmented detector is a set of *segments* s with beat matrices K_s (real symmetric,
 :mod:`modesim.detectors.segments`) and a set of named *outputs* o, each a fixed linear
@@ -64,22 +66,30 @@ Cache: :func:`beat_matrices` is a pure function of (geometry, wx, wy, mode list)
 
 from __future__ import annotations
 
+import abc
 import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from numbers import Real
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
+from modesim.detectors.base import NODE, DetectorType, OutputSpec, PointView
+from modesim.detectors.demodulation import Demod, output_from_gram, photodiode_output
 from modesim.detectors.segments import (
     annular_sector_matrix,
     disc_matrix,
     quadrant_matrix,
     rectangle_matrix,
 )
+from modesim.elements.spec import ElementSpec, ParamSpec
 from modesim.errors import ModesimError, SourcePos, did_you_mean
-from modesim.model.core import Detector
+from modesim.optics.hermite import beam_size
+
+if TYPE_CHECKING:
+    from modesim.model.core import Detector
 
 #: Default centre radius of a bpd in units of the beam radius: w/sqrt2, the radius at which
 #: LG01 has its node (maximum mode-mismatch gain, paper appendix).
@@ -189,6 +199,10 @@ class DetectorLayout:
 def detector_layout(geometry: Geometry) -> DetectorLayout:
     """Segment names, output names and weights of ``geometry`` (module docstring), e.g. for
     allocating result columns ``NAME.<output>`` before anything is computed."""
+    segs: tuple[str, ...]
+    names: tuple[str, ...]
+    rows: Sequence[Sequence[float] | np.ndarray]
+    primary: str | None
     if isinstance(geometry, QPDGeometry):
         segs = ("seg1", "seg2", "seg3", "seg4")
         names = (*segs, "sum", "pitch", "yaw", "pringle")
@@ -302,15 +316,13 @@ def beat_matrices_for_beam(
     qx: complex,
     qy: complex,
     wavelength: float,
-    modes: Sequence[tuple[int, int]],
+    modes: Sequence[tuple[int, int]] | np.ndarray,
     nr: float = 1.0,
 ) -> SegmentedBeatMatrices:
     """:func:`beat_matrices` for the beam parameters qx, qy (m, in the medium of index nr).
 
     Only the beam radii matter: the wavefront curvature cancels in conj(u_i) u_j.
     """
-    from modesim.optics.hermite import beam_size
-
     wx = beam_size(qx, wavelength, nr)[0]
     wy = beam_size(qy, wavelength, nr)[0]
     return beat_matrices(geometry, wx, wy, modes)
@@ -357,91 +369,338 @@ def _number(
     return v
 
 
+def qpd_geometry(params: Mapping, pos: SourcePos | None = None) -> QPDGeometry:
+    """Validated geometry of a ``qpd`` from its evaluated parameters (missing or None
+    entries take the defaults angle=0, gap=0, radius=inf); ModesimError at ``pos``."""
+    kind = "qpd"
+    angle = _number(params, "angle", 0.0, pos, kind)
+    gap = _number(params, "gap", 0.0, pos, kind)
+    radius = _number(params, "radius", math.inf, pos, kind)
+    if not math.isfinite(angle):
+        raise ModesimError.at("qpd angle must be finite (degrees)", pos, "e.g. angle=45")
+    if not (math.isfinite(gap) and gap >= 0.0):
+        raise ModesimError.at(
+            f"qpd gap must be a finite width >= 0 (m), got {gap}", pos, "e.g. gap=50u"
+        )
+    if not radius > 0.0:
+        raise ModesimError.at(
+            f"qpd radius must be > 0 (m), got {radius}", pos, "omit radius for no limit"
+        )
+    if gap >= math.sqrt(2.0) * radius:
+        raise ModesimError.at(
+            f"qpd gap={gap} leaves no active area inside radius={radius} "
+            "(needs gap < sqrt(2) radius)",
+            pos,
+            "reduce gap or increase radius",
+        )
+    return QPDGeometry(angle=angle, gap=gap, radius=radius)
+
+
+def bpd_geometry(params: Mapping, pos: SourcePos | None = None) -> BPDGeometry:
+    """Validated geometry of a ``bpd`` (defaults r=None, rw=0.70710678, outer=3, angle=0,
+    radius=inf); ModesimError at ``pos``."""
+    kind = "bpd"
+    r = _number(params, "r", None, pos, kind, allow_none=True)
+    rw = _number(params, "rw", BPD_DEFAULT_RW, pos, kind)
+    outer = params.get("outer", 3)
+    outer = 3 if outer is None else outer
+    angle = _number(params, "angle", 0.0, pos, kind)
+    radius = _number(params, "radius", math.inf, pos, kind)
+    if r is not None and not (math.isfinite(r) and r > 0.0):
+        raise ModesimError.at(
+            f"bpd centre radius r must be finite and > 0 (m), got {r}",
+            pos,
+            "omit r to use rw times the beam radius",
+        )
+    if r is None and not (math.isfinite(rw) and rw > 0.0):
+        raise ModesimError.at(f"bpd rw must be finite and > 0, got {rw}", pos, "e.g. rw=0.70710678")
+    if (
+        isinstance(outer, bool)
+        or not isinstance(outer, Real)
+        or not float(outer).is_integer()
+        or outer < 1
+    ):
+        raise ModesimError.at(
+            f"bpd outer must be a whole number of ring segments >= 1, got {outer!r}",
+            pos,
+            "e.g. outer=3",
+        )
+    if not math.isfinite(angle):
+        raise ModesimError.at("bpd angle must be finite (degrees)", pos, "e.g. angle=0")
+    if not radius > 0.0:
+        raise ModesimError.at(
+            f"bpd radius must be > 0 (m), got {radius}", pos, "omit radius for no limit"
+        )
+    return BPDGeometry(r=r, rw=rw, outer=int(float(outer)), angle=angle, radius=radius)
+
+
+def split_geometry(params: Mapping, pos: SourcePos | None = None) -> SplitGeometry | None:
+    """The geometry of a pd/pd1/pd2 ``pdtype`` (None for a single-element diode: no pdtype,
+    'single' or 'none'); ModesimError at ``pos`` for an unknown pdtype."""
+    pdtype = params.get("pdtype")
+    if pdtype is None:
+        return None
+    if not isinstance(pdtype, str):
+        raise ModesimError.at(
+            f"pdtype must be a name, got {pdtype!r}", pos, "pdtype=xsplit or pdtype=ysplit"
+        )
+    name = pdtype.lower()
+    if name in ("single", "none"):
+        return None
+    if name not in PDTYPES:
+        hint = did_you_mean(name, PDTYPES) or "pdtype is xsplit or ysplit"
+        raise ModesimError.at(f"unknown pdtype '{pdtype}'", pos, hint)
+    return SplitGeometry(axis=name[0])
+
+
 def geometry_from_params(
     kind: str, params: Mapping, pos: SourcePos | None = None
 ) -> Geometry | None:
-    """Validated geometry of a detector declaration, or None for an unsegmented pd.
+    """Validated geometry of a photodiode of kind ``kind`` ('qpd', 'bpd', 'pd', 'pd1',
+    'pd2') with evaluated ``params``, or None for an unsegmented pd: the detector type's
+    :meth:`Photodiode.geometry_of`. Raises ModesimError (at ``pos``) for invalid values,
+    ValueError for a kind that is not a photodiode."""
+    # The registry imports this module: look the type up when called.
+    from modesim.detectors.registry import DETECTOR_TYPES
 
-    ``kind`` is the canonical detector kind ('qpd', 'bpd', 'pd', 'pd1', 'pd2'); ``params``
-    its evaluated parameters (missing or None entries take the defaults of the issue:
-    qpd angle=0 gap=0 radius=inf; bpd r=None rw=0.70710678 outer=3 angle=0 radius=inf;
-    pd pdtype=None). Raises ModesimError (at ``pos``) for invalid values.
-    """
-    if kind == "qpd":
-        angle = _number(params, "angle", 0.0, pos, kind)
-        gap = _number(params, "gap", 0.0, pos, kind)
-        radius = _number(params, "radius", math.inf, pos, kind)
-        if not math.isfinite(angle):
-            raise ModesimError.at("qpd angle must be finite (degrees)", pos, "e.g. angle=45")
-        if not (math.isfinite(gap) and gap >= 0.0):
-            raise ModesimError.at(
-                f"qpd gap must be a finite width >= 0 (m), got {gap}", pos, "e.g. gap=50u"
-            )
-        if not radius > 0.0:
-            raise ModesimError.at(
-                f"qpd radius must be > 0 (m), got {radius}", pos, "omit radius for no limit"
-            )
-        if gap >= math.sqrt(2.0) * radius:
-            raise ModesimError.at(
-                f"qpd gap={gap} leaves no active area inside radius={radius} "
-                "(needs gap < sqrt(2) radius)",
-                pos,
-                "reduce gap or increase radius",
-            )
-        return QPDGeometry(angle=angle, gap=gap, radius=radius)
-    if kind == "bpd":
-        r = _number(params, "r", None, pos, kind, allow_none=True)
-        rw = _number(params, "rw", BPD_DEFAULT_RW, pos, kind)
-        outer = params.get("outer", 3)
-        outer = 3 if outer is None else outer
-        angle = _number(params, "angle", 0.0, pos, kind)
-        radius = _number(params, "radius", math.inf, pos, kind)
-        if r is not None and not (math.isfinite(r) and r > 0.0):
-            raise ModesimError.at(
-                f"bpd centre radius r must be finite and > 0 (m), got {r}",
-                pos,
-                "omit r to use rw times the beam radius",
-            )
-        if r is None and not (math.isfinite(rw) and rw > 0.0):
-            raise ModesimError.at(
-                f"bpd rw must be finite and > 0, got {rw}", pos, "e.g. rw=0.70710678"
-            )
-        if (
-            isinstance(outer, bool)
-            or not isinstance(outer, Real)
-            or outer != int(outer)
-            or outer < 1
-        ):
-            raise ModesimError.at(
-                f"bpd outer must be a whole number of ring segments >= 1, got {outer!r}",
-                pos,
-                "e.g. outer=3",
-            )
-        if not math.isfinite(angle):
-            raise ModesimError.at("bpd angle must be finite (degrees)", pos, "e.g. angle=0")
-        if not radius > 0.0:
-            raise ModesimError.at(
-                f"bpd radius must be > 0 (m), got {radius}", pos, "omit radius for no limit"
-            )
-        return BPDGeometry(r=r, rw=rw, outer=int(outer), angle=angle, radius=radius)
-    if kind in ("pd", "pd1", "pd2"):
-        pdtype = params.get("pdtype")
-        if pdtype is None:
-            return None
-        if not isinstance(pdtype, str):
-            raise ModesimError.at(
-                f"pdtype must be a name, got {pdtype!r}", pos, "pdtype=xsplit or pdtype=ysplit"
-            )
-        name = pdtype.lower()
-        if name in ("single", "none"):
-            return None
-        if name not in PDTYPES:
-            hint = did_you_mean(name, PDTYPES) or "pdtype is xsplit or ysplit"
-            raise ModesimError.at(f"unknown pdtype '{pdtype}'", pos, hint)
-        return SplitGeometry(axis=name[0])
-    raise ValueError(f"detector kind {kind!r} has no segment geometry")
+    dtype = DETECTOR_TYPES.get(kind)
+    if not isinstance(dtype, Photodiode):
+        raise ValueError(f"detector kind {kind!r} has no segment geometry")
+    return dtype.geometry_of(params, pos)
 
 
 def geometry_for(detector: Detector) -> Geometry | None:
     """:func:`geometry_from_params` for a model :class:`~modesim.model.core.Detector`."""
     return geometry_from_params(detector.kind, detector.params, detector.pos)
+
+
+# ----------------------------------------------------------------------------- photodiodes
+@dataclass(frozen=True, eq=False)
+class PhotodiodeSample:
+    """What a photodiode needs from one solved point besides the fields: its ``node``, the
+    frequency ``offsets`` (F,), its demodulation chain and segment geometry at that point
+    and, for a segmented diode, the beam (qx, qy, nr) there."""
+
+    node: str
+    offsets: np.ndarray
+    demod: Demod
+    geometry: Geometry | None
+    beam: tuple[complex, complex, float] | None
+    lambda0: float
+    modes: np.ndarray
+
+
+class Photodiode(DetectorType, abstract=True):
+    """The photodiode family: the power (W) on the whole diode or on fixed combinations
+    of its segments (:meth:`geometry_of`, None for a single element), DC or demodulated
+    (``demod_params``). Evaluated for many points at once: the points that share their
+    frequencies, demodulation and beam share one batched Gram-matrix evaluation (and one
+    set of cached beat matrices)."""
+
+    #: The demodulation chain: (frequency, phase) parameter names, first demodulation
+    #: first. A frequency that is None (an optional ``f``) means DC; the last phase None
+    #: gives the complex I + iQ output.
+    demod_params: ClassVar[tuple[tuple[str, str], ...]] = ()
+
+    @classmethod
+    def referenced_params(cls) -> tuple[str, ...]:
+        return (*super().referenced_params(), *(p for pair in cls.demod_params for p in pair))
+
+    @abc.abstractmethod
+    def geometry_of(self, params: Mapping[str, Any], pos: SourcePos | None) -> Geometry | None:
+        """The validated segment geometry of a diode with evaluated ``params`` (None: a
+        single-element diode); ModesimError at ``pos`` for invalid values."""
+
+    def geometry(self, det: Detector) -> Geometry | None:
+        """:meth:`geometry_of` for the model detector ``det``."""
+        return self.geometry_of(det.params, det.pos)
+
+    def demod(self, det: Detector) -> Demod:
+        """The demodulation chain of ``det``: () for DC, else ((f, phase), ...) (Hz, deg)."""
+        chain = []
+        for f_name, phase_name in self.demod_params:
+            f = det.params.get(f_name)
+            if f is None:
+                return ()
+            phase = det.params.get(phase_name)
+            chain.append((float(f), None if phase is None else float(phase)))
+        return tuple(chain)
+
+    def channels(
+        self, det: Detector, layout: DetectorLayout | None
+    ) -> tuple[tuple[str, int | None], ...]:
+        """(output name, row of the layout's outputs or None for the whole diode) of every
+        output of ``det``: one output named after the detector, for a segmented diode its
+        layout's primary output (a split pd reports pos - neg)."""
+        if layout is None:
+            return ((det.name, None),)
+        if layout.primary is None:
+            raise TypeError(f"{det.kind}: the segment layout names no primary output")
+        return ((det.name, layout.output_names.index(layout.primary)),)
+
+    def outputs(self, det: Detector, modes: np.ndarray) -> tuple[OutputSpec, ...]:
+        chain = self.demod(det)
+        dtype = "complex128" if chain and chain[-1][1] is None else "float64"
+        geometry = self.geometry(det)
+        layout = None if geometry is None else detector_layout(geometry)
+        return tuple(
+            self.output(det, "W", dtype, name=name) for name, _ in self.channels(det, layout)
+        )
+
+    def needs_trace(self, det: Detector) -> bool:
+        return self.geometry(det) is not None
+
+    def field_nodes(self, det: Detector) -> tuple[str, ...]:
+        return () if det.node is None else (det.node,)
+
+    def collect(self, det: Detector, point: PointView) -> PhotodiodeSample:
+        if det.node is None:  # pragma: no cover - the builder gives every photodiode a node
+            raise ModesimError.at(f"{det.kind} '{det.name}' has no node", det.pos)
+        geometry = self.geometry(det)
+        beam = None if geometry is None else point.beam(det, det.node)
+        return PhotodiodeSample(
+            det.node,
+            point.offsets,
+            self.demod(det),
+            geometry,
+            beam,
+            point.lambda0,
+            point.modes,
+        )
+
+    def finish(
+        self,
+        det: Detector,
+        samples: Sequence[PhotodiodeSample],
+        fields: Sequence[Mapping[str, np.ndarray]],
+        out: Mapping[str, np.ndarray],
+    ) -> None:
+        groups: dict[tuple, list[int]] = {}
+        for i, s in enumerate(samples):
+            key: tuple = (s.node, s.offsets.tobytes(), s.demod)
+            if s.geometry is not None:
+                key += (s.geometry, s.beam, s.lambda0)
+            groups.setdefault(key, []).append(i)
+        for idx in groups.values():
+            first = samples[idx[0]]
+            amps = np.stack([fields[i][samples[i].node] for i in idx])  # (P, F, N)
+            if first.geometry is None:
+                values = photodiode_output(amps, first.offsets, None, first.demod)  # (P,)
+                for name, _ in self.channels(det, None):
+                    out[name][idx] = values
+                continue
+            assert first.beam is not None  # collected with the geometry
+            qx, qy, nr = first.beam
+            bm = beat_matrices_for_beam(first.geometry, qx, qy, first.lambda0, first.modes, nr)
+            # Per segment first (S of them), then the fixed output combinations.
+            ka = np.einsum("sij,pfj->psfi", bm.segments, amps)
+            g_seg = np.einsum("pki,psli->pskl", amps.conj(), ka)
+            g_out = np.einsum("os,pskl->pokl", bm.weights, g_seg)
+            values = output_from_gram(g_out, first.offsets, first.demod)  # (P, O)
+            for name, row in self.channels(det, detector_layout(first.geometry)):
+                out[name][idx] = values[:, row]
+
+
+class SegmentedPhotodiode(Photodiode, abstract=True):
+    """A diode reporting every output of its segment layout as ``NAME.<output>``, DC or
+    demodulated once at an optional ``f``."""
+
+    demod_params = (("f", "phase"),)
+    attr_params = ("f", "phase")
+
+    def channels(
+        self, det: Detector, layout: DetectorLayout | None
+    ) -> tuple[tuple[str, int | None], ...]:
+        if layout is None:  # pragma: no cover - qpd and bpd always have a geometry
+            raise TypeError(f"{det.kind} '{det.name}' has no segment layout")
+        return tuple((f"{det.name}.{o}", row) for row, o in enumerate(layout.output_names))
+
+
+# ----------------------------------------------------------------------------- qpd, bpd
+INF = math.inf
+_F_OPT = ParamSpec("f", "real", "Hz", None, "Demodulation frequency (none: DC).")
+_PHASE_OPT = ParamSpec(
+    "phase", "real", "deg", None, "Demodulation phase (none: complex I + iQ output)."
+)
+_ANGLE = ParamSpec(
+    "angle", "real", "deg", 0.0, "Rotation of the segment pattern about the beam axis."
+)
+_RADIUS = ParamSpec(
+    "radius", "real", "m", INF, "Radius of the diode's active area.", domain="positive"
+)
+
+QPD = ElementSpec(
+    "qpd",
+    "detector",
+    (
+        NODE,
+        _F_OPT,
+        _PHASE_OPT,
+        _ANGLE,
+        ParamSpec(
+            "gap",
+            "real",
+            "m",
+            0.0,
+            "Width of the dead gap between quadrants.",
+            domain="nonnegative",
+        ),
+        _RADIUS,
+    ),
+    doc="modesim's quadrant photodiode: outputs of the four quadrants and their "
+    "pitch, yaw, sum and diagonal (x^2 - y^2, mode-matching) combinations.",
+)
+
+BPD = ElementSpec(
+    "bpd",
+    "detector",
+    (
+        NODE,
+        _F_OPT,
+        _PHASE_OPT,
+        ParamSpec(
+            "r",
+            "real",
+            "m",
+            None,
+            "Radius of the central segment (none: rw times the beam radius).",
+            domain="positive",
+        ),
+        ParamSpec(
+            "rw",
+            "real",
+            "",
+            0.70710678,
+            "Central radius as a fraction of the beam radius w when r is none "
+            "(1/sqrt(2) maximises the mode-mismatch signal).",
+            domain="positive",
+        ),
+        ParamSpec("outer", "int", "", 3, "Number of outer ring segments.", domain="atleast1"),
+        _ANGLE,
+        _RADIUS,
+    ),
+    doc="modesim's bullseye photodiode: a central disc and outer ring segments; the "
+    "mode-matching signal is centre minus ring.",
+)
+
+
+class QuadrantPhotodiode(SegmentedPhotodiode):
+    """``qpd``: outputs NAME.seg1..seg4, sum, pitch, yaw, pringle (module docstring)."""
+
+    spec = QPD
+
+    def geometry_of(self, params: Mapping[str, Any], pos: SourcePos | None) -> QPDGeometry:
+        return qpd_geometry(params, pos)
+
+
+class BullseyePhotodiode(SegmentedPhotodiode):
+    """``bpd``: outputs NAME.seg0..segK, center, outer, mm, sum, pitch, yaw."""
+
+    spec = BPD
+
+    def geometry_of(self, params: Mapping[str, Any], pos: SourcePos | None) -> BPDGeometry:
+        return bpd_geometry(params, pos)
+
+
+QPD_TYPE = QuadrantPhotodiode()
+BPD_TYPE = BullseyePhotodiode()

@@ -11,8 +11,8 @@ from collections.abc import Mapping
 from types import MappingProxyType
 
 from modesim.components import COMPONENTS
+from modesim.detectors.registry import DETECTORS
 from modesim.elements.commands import COMMANDS
-from modesim.elements.detectors import DETECTORS
 from modesim.elements.sources import SOURCES, VARIABLES
 from modesim.elements.spec import ElementSpec
 

@@ -1,0 +1,131 @@
+"""Amplitude detectors ``ad`` and ``fd`` (FINESSE 3's AmplitudeDetector and FieldDetector):
+the complex amplitude (sqrt(W)) of one frequency component at a node, of one HG mode
+(``ad ... n m``), summed over the modes (``ad`` without n, m: the root of the summed power
+with the phase of the summed field, as FINESSE 3) or of every modelled mode (``fd``, an
+array over the mode list, recorded in the output's ``modes`` attr). A frequency that is not
+in the simulation's frequency plan gives zero.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from modesim.constants import FREQ_TOL
+from modesim.detectors.base import NODE, OutputSpec, PointwiseDetector
+from modesim.elements.spec import ElementSpec, ParamSpec
+from modesim.errors import Diagnostic
+
+if TYPE_CHECKING:
+    from modesim.model.core import Detector
+
+AD = ElementSpec(
+    "ad",
+    "detector",
+    (
+        NODE,
+        ParamSpec("f", "real", "Hz", doc="Frequency of the field component."),
+        ParamSpec(
+            "n", "int", "", None, "HG mode index n (none: sum over modes).", domain="nonnegative"
+        ),
+        ParamSpec("m", "int", "", None, "HG mode index m.", domain="nonnegative"),
+    ),
+    aliases=("amplitude_detector",),
+    doc="Complex amplitude (sqrt(W)) of one frequency (and mode) at a node.",
+)
+
+FD = ElementSpec(
+    "fd",
+    "detector",
+    (NODE, ParamSpec("f", "real", "Hz", doc="Frequency of the field.")),
+    aliases=("field_detector",),
+    doc="All HG mode amplitudes of one frequency at a node.",
+)
+
+
+def frequency_index(offsets: np.ndarray, f: float) -> int | None:
+    """Index of the frequency offset ``f`` (Hz) in ``offsets``, None if it is not there."""
+    d = np.abs(offsets - f)
+    i = int(np.argmin(d))
+    return i if d[i] <= FREQ_TOL else None
+
+
+def _component(sample: tuple[Detector, np.ndarray, np.ndarray], fields: Mapping) -> np.ndarray:
+    """The (N,) amplitudes at the detector's frequency (zeros if not in the plan)."""
+    det, offsets, modes = sample
+    assert det.node is not None  # the builder gives every amplitude detector a node
+    fi = frequency_index(offsets, float(det.params["f"]))
+    if fi is None:
+        return np.zeros(len(modes), complex)
+    a: np.ndarray = fields[det.node][fi]
+    return a
+
+
+def _node(det: Detector) -> tuple[str, ...]:
+    return () if det.node is None else (det.node,)
+
+
+def _mode(det: Detector) -> tuple[int, int] | None:
+    n = det.params.get("n")
+    return None if n is None else (int(n), int(det.params["m"]))
+
+
+class AmplitudeDetector(PointwiseDetector):
+    """``ad``: one complex amplitude (sqrt(W))."""
+
+    spec = AD
+    attr_params = ("f", "n", "m")
+
+    def outputs(self, det: Detector, modes: np.ndarray) -> tuple[OutputSpec, ...]:
+        return (self.output(det, "sqrt(W)", "complex128"),)
+
+    def needs_trace(self, det: Detector) -> bool:
+        return False
+
+    def check_modes(self, det: Detector, modes: np.ndarray) -> Iterable[Diagnostic]:
+        key = _mode(det)
+        if key is not None and key not in {(int(n), int(m)) for n, m in modes}:
+            yield Diagnostic(
+                f"detector '{det.name}': mode HG{key[0]}{key[1]} is not in the modelled mode set",
+                det.pos,
+                f"raise maxtem to at least {sum(key)} or include the mode in modes(...)",
+            )
+
+    def field_nodes(self, det: Detector) -> tuple[str, ...]:
+        return _node(det)
+
+    def value(self, sample: Any, fields: Mapping[str, np.ndarray]) -> Any:
+        det, _, modes = sample
+        a = _component(sample, fields)
+        key = _mode(det)
+        if key is None:
+            # FINESSE 3: the root of the summed power, with the phase of the summed field.
+            return np.sqrt(np.sum(np.abs(a) ** 2)) * np.exp(1j * np.angle(np.sum(a)))
+        modes = np.asarray(modes)
+        return a[int(np.flatnonzero((modes[:, 0] == key[0]) & (modes[:, 1] == key[1]))[0])]
+
+
+class FieldDetector(PointwiseDetector):
+    """``fd``: the amplitudes (sqrt(W)) of every modelled mode, shape (N,)."""
+
+    spec = FD
+    attr_params = ("f",)
+
+    def outputs(self, det: Detector, modes: np.ndarray) -> tuple[OutputSpec, ...]:
+        listed = [[int(n), int(m)] for n, m in modes]
+        return (self.output(det, "sqrt(W)", "complex128", (len(listed),), modes=listed),)
+
+    def needs_trace(self, det: Detector) -> bool:
+        return False
+
+    def field_nodes(self, det: Detector) -> tuple[str, ...]:
+        return _node(det)
+
+    def value(self, sample: Any, fields: Mapping[str, np.ndarray]) -> Any:
+        return _component(sample, fields)
+
+
+AD_TYPE = AmplitudeDetector()
+FD_TYPE = FieldDetector()

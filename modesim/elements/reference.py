@@ -3,18 +3,20 @@
     python -m modesim.elements.reference                    # print it
     python -m modesim.elements.reference --readme README.md # refresh the README's copy
 
-Everything element-specific comes from the declarations in
-:mod:`modesim.elements` (names, aliases, ports, parameters with type, unit,
-default and description), the expression functions and constants from
-:mod:`modesim.model.expressions`, so the reference cannot drift from what the
-parser accepts.
+Everything element-specific comes from the declarations in the element registry
+(names, aliases, ports, parameters with type, unit, default and description), and
+the words of the expression language (SI suffixes, constants, functions) from the
+tables the parser and the evaluator use (a :class:`Vocabulary`), so the reference
+cannot drift from what the parser accepts. :func:`generate` takes the vocabulary as
+an argument; only :func:`default_vocabulary` knows where those tables live.
 """
 
 from __future__ import annotations
 
 import math
 import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 
 from modesim.elements.registry import COMMAND_SPECS, ELEMENT_SPECS
 from modesim.elements.spec import DOMAINS, PARAM_TYPES, ElementSpec, ParamSpec
@@ -174,16 +176,40 @@ def _element_section(spec: ElementSpec) -> Iterable[str]:
         yield ""
 
 
-def generate() -> str:
-    """The full markdown reference."""
+@dataclass(frozen=True)
+class Vocabulary:
+    """The words of the expression language the reference lists: SI ``suffixes``
+    (suffix -> power of ten), named ``constants`` and ``functions``, in order."""
+
+    suffixes: Mapping[str, int]
+    constants: tuple[str, ...]
+    functions: tuple[str, ...]
+
+
+def default_vocabulary() -> Vocabulary:
+    """The vocabulary of the parser's number suffixes and the evaluator's constants and
+    functions.
+
+    Those tables live above the element registry in the data flow (language/ and model/),
+    so this is the one place here that reads them; it goes away when they move down (see
+    the detectors-as-units report: SI_EXPONENTS to modesim.constants, the expression
+    vocabulary beside the declarations)."""
     from modesim.language.parser import SI_EXPONENTS
     from modesim.model.expressions import CONSTANTS, FUNCTIONS
 
-    suffixes = ", ".join(f"`{k}` (1e{v})" for k, v in SI_EXPONENTS.items())
-    constants = ", ".join(
-        f"`{k}`" for k in CONSTANTS if k.islower() and k not in ("none", "true", "false")
+    return Vocabulary(
+        dict(SI_EXPONENTS),
+        tuple(k for k in CONSTANTS if k.islower() and k not in ("none", "true", "false")),
+        tuple(FUNCTIONS),
     )
-    functions = ", ".join(f"`{k}`" for k in FUNCTIONS)
+
+
+def generate(vocabulary: Vocabulary | None = None) -> str:
+    """The full markdown reference (for ``vocabulary``, default :func:`default_vocabulary`)."""
+    v = default_vocabulary() if vocabulary is None else vocabulary
+    suffixes = ", ".join(f"`{k}` (1e{e})" for k, e in v.suffixes.items())
+    constants = ", ".join(f"`{k}`" for k in v.constants)
+    functions = ", ".join(f"`{k}`" for k in v.functions)
     lines = [_INTRO.format(suffixes=suffixes, constants=constants, functions=functions)]
     for category, heading in _SECTIONS:
         lines.append(f"## {heading}")
@@ -205,15 +231,15 @@ README_START = (
 README_END = "<!-- end of language reference -->"
 
 
-def readme_section() -> str:
+def readme_section(vocabulary: Vocabulary | None = None) -> str:
     """:func:`generate` with every heading one level deeper, for the README."""
     out = []
-    for line in generate().splitlines():
+    for line in generate(vocabulary).splitlines():
         out.append("#" + line if line.startswith("#") else line)
     return "\n".join(out).rstrip() + "\n"
 
 
-def update_readme(path: str) -> None:
+def update_readme(path: str, vocabulary: Vocabulary | None = None) -> None:
     """Replace the text between the README markers with :func:`readme_section`."""
     with open(path, encoding="utf-8") as fh:
         text = fh.read()
@@ -221,7 +247,7 @@ def update_readme(path: str) -> None:
     _, sep2, tail = rest.partition(README_END)
     if not sep or not sep2:
         raise SystemExit(f"{path}: the language-reference markers are missing")
-    new = head + README_START + "\n" + readme_section() + README_END + tail
+    new = head + README_START + "\n" + readme_section(vocabulary) + README_END + tail
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(new)
 

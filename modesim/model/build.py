@@ -68,6 +68,7 @@ from modesim.model.core import (
     SweepAxis,
     TemSpec,
     frozen_map,
+    unknown_parameter,
 )
 from modesim.model.expressions import (
     CONSTANTS,
@@ -153,6 +154,16 @@ class Program:
     commands: Mapping[str, Any]
     source_text: str
     source_file: str
+
+    # ------------------------------------------------- ParameterProgram protocol
+    def apply(self, model: Model, overrides: Mapping[str, Any]) -> Model:
+        return apply_overrides(model, overrides)
+
+    def value(self, model: Model, target: str) -> Any:
+        return parameter_value(model, target)
+
+    def unit(self, model: Model, target: str) -> str:
+        return parameter_unit(model, target)
 
     def slot_key(self, target: str) -> str | None:
         """Normalise an override/sweep target ('ITM.Rc', 'x', '&x', 'x.value',
@@ -1789,62 +1800,29 @@ def apply_overrides(model: Model, overrides: Mapping[str, Any]) -> Model:
 
 
 # ======================================================= parameter look-up (public)
-def _unknown(target: str, candidates: list[str]) -> ModesimError:
-    return ModesimError.at(
-        f"unknown parameter '{target}'",
-        None,
-        did_you_mean(target, candidates)
-        or "targets are element.parameter (e.g. ITM.phi), a var name or lambda0",
-    )
-
-
-def _plain_owner(model: Model, target: str):
-    """(owner, parameter name) for a model assembled by hand (no parameter program)."""
-    elem, _, param = target.lstrip("&").partition(".")
-    owner = model.components.get(elem) or model.detectors.get(elem)
-    if owner is None or param not in owner.params:
-        candidates = list(model.variables)
-        for o in (*model.components.values(), *model.detectors.values()):
-            candidates.extend(f"{o.name}.{p}" for p in o.params)
-        raise _unknown(target, candidates)
-    return owner, param
-
-
 def parameter_value(model: Model, target: str) -> Any:
     """The current value of ``target`` ('ITM.Rc', a var name, 'g1.w0', 'lambda0')."""
     program = model.program
-    if isinstance(program, Program):
-        key = program.slot_key(target)
-        if key is None:
-            candidates = [k for k in program.slots if not k.endswith(".value")]
-            raise _unknown(target, [*candidates, *program.var_names])
-        return program.values.get(key)
-    if target in model.variables:
-        return model.variables[target]
-    if target == "lambda0":
-        return model.lambda0
-    owner, param = _plain_owner(model, target)
-    return owner.params[param]
+    if not isinstance(program, Program):
+        return model.parameter_value(target)
+    key = program.slot_key(target)
+    if key is None:
+        candidates = [k for k in program.slots if not k.endswith(".value")]
+        raise unknown_parameter(target, [*candidates, *program.var_names])
+    return program.values.get(key)
 
 
 def parameter_unit(model: Model, target: str) -> str:
     """The declared unit of ``target`` ('deg' for ITM.phi; '' for a var)."""
     program = model.program
-    if isinstance(program, Program):
-        key = program.slot_key(target)
-        if key is None:
-            raise _unknown(target, list(program.slots))
-        slot = program.slots[key]
-        for e in program.entries:
-            # A var states its own units (var D 0.001 units="1/m").
-            if e.name == slot.owner and e.spec.category == "variable":
-                return str(e.struct.get("units") or "")
-        return slot.param.unit if slot.param is not None else ""
-    if target in model.variables:
-        return ""
-    if target == "lambda0":
-        return "m"
-    owner, param = _plain_owner(model, target)
-    spec = element_spec(owner.kind)
-    p = spec.param(param) if spec is not None else None
-    return p.unit if p is not None else ""
+    if not isinstance(program, Program):
+        return model.parameter_unit(target)
+    key = program.slot_key(target)
+    if key is None:
+        raise unknown_parameter(target, list(program.slots))
+    slot = program.slots[key]
+    for e in program.entries:
+        # A var states its own units (var D 0.001 units="1/m").
+        if e.name == slot.owner and e.spec.category == "variable":
+            return str(e.struct.get("units") or "")
+    return slot.param.unit if slot.param is not None else ""

@@ -22,12 +22,12 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Protocol
 
 from modesim.components import ComponentType, component_type
 from modesim.components.base import Emission, Modulation
 from modesim.constants import DEFAULT_LAMBDA0
-from modesim.errors import SourcePos
+from modesim.errors import ModesimError, SourcePos, did_you_mean
 
 #: Parameter values after evaluation: numbers, strings (enums such as mod_type),
 #: node names, or tuples of these.
@@ -42,6 +42,34 @@ def frozen_map(d: Mapping | None = None) -> Mapping:
 def node_name(component: str, port: str, direction: str) -> str:
     """Full node name, e.g. ``node_name('m1', 'p1', 'i') == 'm1.p1.i'``."""
     return f"{component}.{port}.{direction}"
+
+
+class ParameterProgram(Protocol):
+    """What a model built from a layout keeps to re-evaluate its parameters
+    (:class:`modesim.model.program.Program`): the model layer above this module
+    implements it, so this module needs nothing from the builder."""
+
+    def apply(self, model: Model, overrides: Mapping[str, Value]) -> Model:
+        """``model`` with ``overrides`` applied (a new model of the same class)."""
+        ...
+
+    def value(self, model: Model, target: str) -> Value:
+        """The current value of the override/sweep target ``target``."""
+        ...
+
+    def unit(self, model: Model, target: str) -> str:
+        """The declared unit of ``target``."""
+        ...
+
+
+def unknown_parameter(target: str, candidates: list[str]) -> ModesimError:
+    """The error for an override/sweep target that names no parameter."""
+    return ModesimError.at(
+        f"unknown parameter '{target}'",
+        None,
+        did_you_mean(target, candidates)
+        or "targets are element.parameter (e.g. ITM.phi), a var name or lambda0",
+    )
 
 
 @dataclass(frozen=True)
@@ -209,8 +237,10 @@ class Model:
     symmetric_trace: bool = True
     source_text: str = ""
     source_file: str = "<string>"
-    #: Opaque handle used by :meth:`with_overrides` to re-evaluate expressions.
-    program: Any = field(default=None, repr=False, compare=False)
+    #: The parameter program (:class:`ParameterProgram`) that :meth:`with_overrides`,
+    #: :meth:`parameter_value` and :meth:`parameter_unit` delegate to; None for a
+    #: model assembled by hand (then only its own values are known).
+    program: ParameterProgram | None = field(default=None, repr=False, compare=False)
 
     # ----------------------------------------------------------------- graph
     def nodes(self) -> tuple[str, ...]:
@@ -251,29 +281,44 @@ class Model:
 
     def with_overrides(self, overrides: Mapping[str, Value]) -> Model:
         """A new model with parameters overridden (``{'ITM.Rc': 2.0, 'myvar':
-        3}``) and every dependent expression re-evaluated.
+        3}``) and every dependent expression re-evaluated; of this model's class.
 
         Raises ModesimError for an unknown target or an invalid value.
         """
         if not overrides:
             return self
-        from modesim.model.build import apply_overrides
-
-        return apply_overrides(self, overrides)
+        if self.program is None:
+            raise ModesimError.at("this model has no program: it was not built from a layout")
+        return self.program.apply(self, overrides)
 
     def parameter_value(self, target: str) -> Value:
         """The current value of an override/sweep target: ``'ITM.Rc'`` (aliases
         accepted), a var name, a gauss parameter (``'g1.w0'``) or ``'lambda0'``.
         ModesimError with a suggestion for an unknown target."""
-        from modesim.model.build import parameter_value
-
-        return parameter_value(self, target)
+        if self.program is not None:
+            return self.program.value(self, target)
+        if target in self.variables:
+            return self.variables[target]
+        if target == "lambda0":
+            return self.lambda0
+        owner, param = _plain_owner(self, target)
+        return owner.params[param]
 
     def parameter_unit(self, target: str) -> str:
         """The declared unit of a target (``'deg'`` for ``ITM.phi``; ``''`` for a var)."""
-        from modesim.model.build import parameter_unit
-
-        return parameter_unit(self, target)
+        if self.program is not None:
+            return self.program.unit(self, target)
+        if target in self.variables:
+            return ""
+        if target == "lambda0":
+            return "m"
+        owner, param = _plain_owner(self, target)
+        if isinstance(owner, Component):
+            p = owner.type.spec.param(param)
+            return p.unit if p is not None else ""
+        # A detector's declaration is in a later stage of the data flow than this
+        # module: without a program its parameters' units are unknown.
+        return ""
 
     def run(
         self,
@@ -288,3 +333,18 @@ class Model:
         from modesim.runner import run_model
 
         return run_model(self, maxtem=maxtem, overrides=overrides, progress=progress)
+
+
+def _plain_owner(model: Model, target: str) -> tuple[Component | Detector, str]:
+    """(owner, parameter name) of ``target`` in a model assembled by hand (no
+    parameter program)."""
+    elem, _, param = target.lstrip("&").partition(".")
+    owner: Component | Detector | None = model.components.get(elem) or model.detectors.get(elem)
+    if owner is None or param not in owner.params:
+        candidates = list(model.variables)
+        owners: list[Component | Detector] = [*model.components.values()]
+        owners += model.detectors.values()
+        for o in owners:
+            candidates.extend(f"{o.name}.{p}" for p in o.params)
+        raise unknown_parameter(target, candidates)
+    return owner, param

@@ -59,11 +59,15 @@ def _is_real(x: Any) -> bool:
     return isinstance(x, int | float) and not isinstance(x, bool)
 
 
-def _real_or_complex(fr: Callable, fc: Callable, domain: Callable[[float], bool] | None = None):
+def _real_or_complex(
+    fr: Callable[[Any], Any],
+    fc: Callable[[complex], Any],
+    domain: Callable[[float], bool] | None = None,
+) -> Callable[[Any], Any]:
     """A function using ``math`` for real arguments in its real domain and ``cmath``
     otherwise (so sqrt(-1) is 1j, as for a complex argument)."""
 
-    def f(x):
+    def f(x: Any) -> Any:
         if _is_real(x) and (domain is None or domain(x)):
             return fr(x)
         return fc(complex(x))
@@ -71,29 +75,29 @@ def _real_or_complex(fr: Callable, fc: Callable, domain: Callable[[float], bool]
     return f
 
 
-def _abs(x):
+def _abs(x: Any) -> Any:
     return abs(x)
 
 
-def _arctan2(y, x):
+def _arctan2(y: Any, x: Any) -> float:
     if not (_is_real(y) and _is_real(x)):
         raise TypeError("arctan2 takes real arguments")
     return math.atan2(y, x)
 
 
-def _real(x):
+def _real(x: Any) -> Any:
     return x.real if isinstance(x, complex) else x
 
 
-def _imag(x):
+def _imag(x: Any) -> Any:
     return x.imag if isinstance(x, complex) else 0.0
 
 
-def _conj(x):
+def _conj(x: Any) -> Any:
     return x.conjugate() if isinstance(x, complex) else x
 
 
-def _log(x):
+def _log(x: Any) -> Any:
     if x == 0:
         raise ValueError("log of zero")
     if _is_real(x) and x > 0:

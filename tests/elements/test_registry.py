@@ -7,10 +7,16 @@ from pathlib import Path
 
 import pytest
 
-from modesim.elements.registry import COMMAND_TABLE, ELEMENTS
-from modesim.elements.spec import REQUIRED, ElementSpec, ParamSpec
 from modesim.elements.reference import generate
-from modesim.elements.registry import COMMAND_SPECS, ELEMENT_SPECS, command_spec, element_spec
+from modesim.elements.registry import (
+    COMMAND_SPECS,
+    COMMAND_TABLE,
+    ELEMENT_SPECS,
+    ELEMENTS,
+    command_spec,
+    element_spec,
+)
+from modesim.elements.spec import REQUIRED, ElementSpec, ParamSpec
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -9,35 +9,31 @@ topology, coupling matrices per (q, q', tilt), detector beat matrices per beam.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Hashable, Mapping, Sequence
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
+from modesim.cache import ByteLRU
 from modesim.detectors import outputs as det_outputs
+from modesim.detectors.base import OutputSpec
 from modesim.errors import ModesimError
 from modesim.modal.frequencies import plan_frequencies
 from modesim.modal.modes import make_modes
-from modesim.modal.scattering import EdgeOperator, edge_operator
-from modesim.modal.solver import Fields, Structure, build_structure, laser_vector, solve
+from modesim.modal.scattering import EdgeOperator, edge_modes, edge_scalar, modal_inputs
+from modesim.modal.solver import (
+    BlockSolver,
+    Fields,
+    Structure,
+    build_structure,
+    laser_vector,
+    solve,
+)
 from modesim.model.core import Model, ModeSelection
-from modesim.trace.network import OpticalNetwork, build_network
+from modesim.scalar_sweep import plan_scalar_sweep, point_values, solve_scalar_sweep
+from modesim.trace.network import Edge, OpticalNetwork, build_network
 from modesim.trace.tracer import BeamTrace, trace_beam
-
-
-@dataclass(frozen=True)
-class OutputSpec:
-    """One output of a simulation (see README.md, "The result file")."""
-
-    name: str
-    detector: str
-    kind: str
-    node: str | None
-    units: str
-    dtype: str
-    shape: tuple[int, ...] = ()
-    attrs: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -50,6 +46,28 @@ class PointState:
     offsets: np.ndarray
     modes: np.ndarray
     fields: Fields
+
+
+#: Memory budgets (bytes) of the caches kept between sweep points.
+OPERATOR_CACHE_BYTES = 256 * 2**20
+FACTOR_CACHE_BYTES = 128 * 2**20
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """One point up to its solve (see :meth:`Simulation.prepare`): ``sources`` are the
+    vectors the lasers emit at their output nodes ``lasers``."""
+
+    model: Model
+    trace: BeamTrace | None
+    network: OpticalNetwork
+    offsets: np.ndarray
+    structure: Structure
+    operators: tuple[EdgeOperator, ...]
+    serials: tuple[Hashable, ...]
+    factors: Mapping[int, complex]
+    sources: Mapping[str, np.ndarray]
+    lasers: Mapping[str, str]
 
 
 class Simulation:
@@ -87,17 +105,19 @@ class Simulation:
         # Caches of what does not change between sweep points (see the methods).
         self._trace_cache: tuple[tuple, BeamTrace] | None = None
         self._network_cache: tuple[tuple, OpticalNetwork] | None = None
-        self._op_cache: dict[tuple, tuple[int, EdgeOperator]] = {}
+        self._op_cache: ByteLRU[tuple[int, EdgeOperator]] = ByteLRU(OPERATOR_CACHE_BYTES)
         self._serial = 0
         self._fields_cache: tuple[tuple, Fields] | None = None
-        self._factor_cache: dict[tuple, Any] = {}
+        self._factor_cache: ByteLRU[BlockSolver] = ByteLRU(FACTOR_CACHE_BYTES)
         #: How often each stage actually ran (traces, operators, solves, block
         #: factorisations): what the caches saved is visible here.
         self.stats: dict[str, int] = {"traces": 0, "operators": 0, "solves": 0, "factorisations": 0}
+        tem: dict[str, dict[tuple[int, int], tuple[float, float]]] = {}
+        for t in model.tem:
+            tem.setdefault(t.laser, {})[(t.n, t.m)] = (float(t.factor), float(t.phase))
+        self._tem = tem
         self.detectors = det_outputs.DetectorSet(model, self.modes)
-        self.outputs: tuple[OutputSpec, ...] = tuple(
-            OutputSpec(**spec) for spec in self.detectors.specs()
-        )
+        self.outputs: tuple[OutputSpec, ...] = self.detectors.outputs
         self.trace_nodes: tuple[str, ...] = self.detectors.nodes()
 
     # ----------------------------------------------------------------- per point
@@ -136,64 +156,50 @@ class Simulation:
         return trace
 
     def _operator(
-        self, index, edge, model, trace, offsets, params_key, nr_at
-    ) -> tuple[int, EdgeOperator]:
-        """The operator of one edge with a serial number, reused while its inputs (the
-        owner's parameters, the beams at both ends, the frequencies) are unchanged."""
+        self,
+        edge: Edge,
+        model: Model,
+        trace: BeamTrace | None,
+        offsets: np.ndarray,
+        nr_at: Mapping[str, float],
+    ) -> tuple[Hashable, EdgeOperator]:
+        """The operator of one edge and a key identifying its values. The scalar part is
+        recomputed (it is cheap); the modal part (Gouy phases, mode couplings) is reused
+        while what it depends on (:class:`~modesim.modal.scattering.ModalInputs`: the
+        beams at both ends, the tilts, the index, the wavelength) is unchanged."""
         comp = model.components[edge.owner]
-        beams = None
-        if trace is not None:
-            beams = (
-                trace.qx[edge.source],
-                trace.qy[edge.source],
-                trace.qx[edge.target],
-                trace.qy[edge.target],
-            )
-        key = (
-            index,
-            edge.source,
-            edge.target,
-            edge.abcd_x.tobytes(),
-            edge.abcd_y.tobytes(),
-            params_key,
-            # The indices on every side of the owner (tilt factors and, on a surface
-            # between media, the tuning depend on them).
-            tuple(nr_at.get(comp.node(p, "i"), 1.0) for p in comp.ports),
-            beams,
-            offsets.tobytes(),
-            model.lambda0,
-        )
-        hit = self._op_cache.get(key)
+        scalar = edge_scalar(edge, comp, offsets, model.lambda0, nr_at)
+        inputs = modal_inputs(edge, comp, trace, model.lambda0, nr_at)
+        reflection = edge.kind == "reflection"
+        mkey = (inputs, reflection)
+        hit = self._op_cache.get(mkey)
         if hit is None:
-            if len(self._op_cache) > 20000:
-                self._op_cache.clear()
-            op = edge_operator(
-                edge, comp, trace, self.modes, offsets, model.lambda0, self.parity, nr_at
-            )
             self._serial += 1
             self.stats["operators"] += 1
-            hit = self._op_cache[key] = (self._serial, op)
-        return hit
+            hit = (self._serial, edge_modes(inputs, self.modes, self.parity, reflection))
+            self._op_cache.put(mkey, hit)
+        serial, (diag, dense) = hit
+        return (serial, scalar.tobytes()), EdgeOperator(scalar, diag, dense)
 
-    def _network(self, model: Model, params_keys: Mapping[str, tuple]) -> OpticalNetwork:
-        """The optical network (nodes, edges, ABCD matrices), reused while no component
-        parameter changes (it depends on nothing else)."""
-        key = tuple(params_keys.items())
+    def _network(self, model: Model) -> OpticalNetwork:
+        """The optical network (nodes, edges, ABCD matrices), reused while no parameter
+        it depends on changes: each component type's :attr:`geometry_params`."""
+        key = tuple(
+            (name, *(comp.params.get(k) for k in comp.type.geometry_params))
+            for name, comp in model.components.items()
+        )
         if self._network_cache is not None and self._network_cache[0] == key:
             return self._network_cache[1]
         network = build_network(model)
         self._network_cache = (key, network)
         return network
 
-    def state(self, overrides: Mapping[str, Any] | None = None) -> PointState:
-        """Solve the fields at one point (overrides: target -> value)."""
+    def prepare(self, overrides: Mapping[str, Any] | None = None) -> Prepared:
+        """Everything of one point up to the solve: the model with ``overrides``, its
+        network, trace, frequency plan, system structure, edge operators, sideband
+        factors and laser vectors (each reused from the caches while unchanged)."""
         model = self.model.with_overrides(dict(overrides or {}))
-        # The owner's parameter values, as a hashable key, once per component.
-        params_keys = {
-            name: tuple((k, repr(v)) for k, v in comp.params.items())
-            for name, comp in model.components.items()
-        }
-        network = self._network(model, params_keys)
+        network = self._network(model)
         needs_trace = self.modal or self.detectors.needs_trace
         trace = None
         if model.gauss or model.cavities:
@@ -241,49 +247,74 @@ class Simulation:
             self._structures[key] = structure
 
         numbered = [
-            self._operator(i, e, model, modal_trace, plan.offsets, params_keys[e.owner], network.nr)
-            for i, e in enumerate(network.edges)
+            self._operator(e, model, modal_trace, plan.offsets, network.nr) for e in network.edges
         ]
-        serials = tuple(n for n, _ in numbered)
-        ops: list[EdgeOperator] = [op for _, op in numbered]
         factors = {li: mods[link.name].coefficients[link.k] for li, link in enumerate(plan.links)}
-
-        tem: dict[str, dict[tuple[int, int], tuple[float, float]]] = {}
-        for t in model.tem:
-            tem.setdefault(t.laser, {})[(t.n, t.m)] = (float(t.factor), float(t.phase))
-        fields_in = {}
-        for name, node in lasers.items():
-            em = emitters[name]
-            gouy = None
-            if modal_trace is not None:
-                qx, qy = modal_trace.qx[node], modal_trace.qy[node]
-                gouy = (np.arctan2(qx.real, qx.imag), np.arctan2(qy.real, qy.imag))
-            fields_in[name] = laser_vector(
-                em.P,
-                em.phase,
+        fields_in = {
+            name: laser_vector(
+                emitters[name].P,
+                emitters[name].phase,
                 self.modes,
-                tem.get(name, {}),
-                gouy,
+                self._tem.get(name, {}),
+                self._gouy(modal_trace, node),
             )
+            for name, node in lasers.items()
+        }
+        return Prepared(
+            model=model,
+            trace=trace,
+            network=network,
+            offsets=plan.offsets,
+            structure=structure,
+            operators=tuple(op for _, op in numbered),
+            serials=tuple(n for n, _ in numbered),
+            factors=factors,
+            sources=fields_in,
+            lasers=lasers,
+        )
+
+    def unit_laser(self, pre: Prepared, name: str) -> np.ndarray:
+        """The vector laser ``name`` of ``pre`` would emit at P = 1 W and phase 0."""
+        trace = pre.trace if self.modal else None
+        gouy = self._gouy(trace, pre.lasers[name])
+        return laser_vector(1.0, 0.0, self.modes, self._tem.get(name, {}), gouy)
+
+    @staticmethod
+    def _gouy(trace: BeamTrace | None, node: str) -> tuple[float, float] | None:
+        """The Gouy phases (rad) of the traced beam at a laser's output node."""
+        if trace is None:
+            return None
+        qx, qy = trace.qx[node], trace.qy[node]
+        return (float(np.arctan2(qx.real, qx.imag)), float(np.arctan2(qy.real, qy.imag)))
+
+    def state(self, overrides: Mapping[str, Any] | None = None) -> PointState:
+        """Solve the fields at one point (overrides: target -> value)."""
+        pre = self.prepare(overrides)
         # A point whose optics equal the previous one's (e.g. only a demodulation phase
         # changed) reuses the fields: detectors are post-processing.
         fkey = (
-            id(structure),
-            serials,
-            tuple(factors.values()),
-            tuple((n, v.tobytes()) for n, v in fields_in.items()),
+            id(pre.structure),
+            pre.serials,
+            tuple(pre.factors.values()),
+            tuple((n, v.tobytes()) for n, v in pre.sources.items()),
         )
         if self._fields_cache is not None and self._fields_cache[0] == fkey:
             fields = self._fields_cache[1]
         else:
-            n_factors = len(self._factor_cache)
+            n_factors = self._factor_cache.puts
             fields = solve(
-                structure, ops, factors, fields_in, len(self.modes), serials, self._factor_cache
+                pre.structure,
+                list(pre.operators),
+                pre.factors,
+                pre.sources,
+                len(self.modes),
+                pre.serials,
+                self._factor_cache,
             )
             self.stats["solves"] += 1
-            self.stats["factorisations"] += max(0, len(self._factor_cache) - n_factors)
+            self.stats["factorisations"] += self._factor_cache.puts - n_factors
             self._fields_cache = (fkey, fields)
-        return PointState(model, trace, network, plan.offsets, self.modes, fields)
+        return PointState(pre.model, pre.trace, pre.network, pre.offsets, self.modes, fields)
 
     def evaluate(self, overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
         """Every output at one point: name -> value (scalar or array)."""
@@ -292,9 +323,14 @@ class Simulation:
 
     def compute(self, points: Sequence[Mapping[str, Any]]) -> dict[str, np.ndarray]:
         """Every output at each point: name -> array (len(points), *shape); plus
-        ``trace/<node>/qx`` and ``trace/<node>/qy`` for the detector nodes. The points
-        are solved one by one (reusing what they share); the detectors' quadratic forms
-        are then evaluated for all points at once."""
+        ``trace/<node>/qx`` and ``trace/<node>/qy`` for the detector nodes. A chunk whose
+        points change only amplitude parameters is solved for all points at once
+        (:mod:`modesim.scalar_sweep`); other points are solved one by one (reusing what
+        they share). The detectors' quadratic forms are evaluated for all points at
+        once."""
+        batched = self._compute_scalar_sweep(points)
+        if batched is not None:
+            return batched
         records = []
         qs = {node: np.full((len(points), 2), np.nan + 0j) for node in self.trace_nodes}
         for i, p in enumerate(points):
@@ -307,4 +343,50 @@ class Simulation:
         for node, q in qs.items():
             out[f"trace/{node}/qx"] = q[:, 0].copy()
             out[f"trace/{node}/qy"] = q[:, 1].copy()
+        return out
+
+    def _compute_scalar_sweep(
+        self, points: Sequence[Mapping[str, Any]]
+    ) -> dict[str, np.ndarray] | None:
+        """The outputs of a chunk that changes only amplitude parameters, or None."""
+        program = self.model.program
+        plan = plan_scalar_sweep(program, points)
+        if plan is None:
+            return None
+        values = point_values(program, plan, points)
+        if values is None:
+            return None
+        pre = self.prepare(points[0])
+        amps = solve_scalar_sweep(self, pre, plan, values)
+        self.stats["solves"] += 1
+        st = PointState(
+            pre.model,
+            pre.trace,
+            pre.network,
+            pre.offsets,
+            self.modes,
+            Fields(pre.structure, amps[0], len(self.modes)),
+        )
+        first = self.detectors.collect(st)
+        structure = pre.structure
+        at_node = {}
+        for node in first.amps:
+            rows = [
+                structure.row.get(structure.state(f, node), -1) for f in range(structure.n_freq)
+            ]
+            idx = np.array(rows)
+            a = amps[:, np.maximum(idx, 0), :]
+            a[:, idx < 0, :] = 0.0
+            at_node[node] = a
+        records = [
+            replace(first, amps={node: a[i] for node, a in at_node.items()})
+            for i in range(len(points))
+        ]
+        out = self.detectors.finish(records)
+        for node in self.trace_nodes:
+            q = (np.nan + 0j, np.nan + 0j)
+            if pre.trace is not None:
+                q = (pre.trace.qx[node], pre.trace.qy[node])
+            out[f"trace/{node}/qx"] = np.full(len(points), q[0])
+            out[f"trace/{node}/qy"] = np.full(len(points), q[1])
         return out

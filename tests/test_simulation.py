@@ -58,9 +58,15 @@ def test_parameter_after_the_cavity_does_not_refactor_it():
     assert len({complex(v) for v in np.round(out["t20"], 12)}) == len(focal)
 
 
-def test_cavity_tuning_refactors_the_cavity_but_keeps_the_trace():
+def test_cavity_tuning_keeps_the_trace_and_is_solved_in_one_batch():
+    """A tuning changes only scalar amplitudes: one trace, one batched solve for all
+    points, each equal to a fresh solve of that point."""
     sim = Simulation(parse(LAYOUT), maxtem=4)
-    phis = [0.0, 0.01, 0.02]
-    sim.compute([{"ETM.phi": p} for p in phis])
+    phis = [0.0, 0.01, 0.02, -3.0, 45.0]
+    out = sim.compute([{"ETM.phi": p} for p in phis])
     assert sim.stats["traces"] == 1
-    assert sim.stats["factorisations"] == 3 * len(phis)
+    assert sim.stats["solves"] == 1
+    for i, phi in enumerate(phis):
+        ref = fresh({"ETM.phi": phi})
+        for name in ("I", "a20", "t20"):
+            assert out[name][i] == pytest.approx(ref[name], rel=1e-12, abs=1e-17)

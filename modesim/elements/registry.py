@@ -1,7 +1,7 @@
 """The element registry: every declaration, looked up by canonical name or alias.
 
 Built once from the declaration tuples in :mod:`modesim.components`,
-:mod:`~modesim.elements.sources`, :mod:`~modesim.elements.detectors` and
+:mod:`~modesim.elements.sources`, :mod:`modesim.detectors.registry` and
 :mod:`~modesim.elements.commands`; to add an element, add its declaration there.
 """
 

@@ -82,6 +82,92 @@ def _port_index(comp: Component, nr_at: Mapping[str, float]) -> Callable[[str], 
     return lambda port: nr_at.get(f"{name}.{port}.i", 1.0)
 
 
+@dataclass(frozen=True)
+class ModalInputs:
+    """Everything the modal part of an edge operator depends on (and its cache key): the
+    propagated beam at the target (qx1, qy1), the target's traced beam (qx2, qy2), the
+    tilt angles, the index at the target, the wavelength, whether the edge reflects
+    (x-parity flip) and, along a space, the Gouy phases (rad)."""
+
+    qx1: complex
+    qy1: complex
+    qx2: complex
+    qy2: complex
+    gamma_x: float
+    gamma_y: float
+    nr_target: float
+    lambda0: float
+    reflection: bool
+    gouy: tuple[float, float] | None
+
+
+def modal_inputs(
+    edge: Edge, comp: Component, trace: BeamTrace | None, lambda0: float, nr_at: Mapping[str, float]
+) -> ModalInputs | None:
+    """The inputs of :func:`edge_modes` for ``edge`` (None for a plane-wave model)."""
+    if trace is None:
+        return None
+    gamma_x, gamma_y = comp.type.tilts(comp.params, edge.coupling, _port_index(comp, nr_at))
+    qx1, qy1 = trace.propagate(edge)
+    gouy = trace.space_gouy[(edge.source, edge.target)] if edge.is_propagation else None
+    return ModalInputs(
+        complex(qx1),
+        complex(qy1),
+        complex(trace.qx[edge.target]),
+        complex(trace.qy[edge.target]),
+        float(gamma_x),
+        float(gamma_y),
+        float(edge.nr_target),
+        float(lambda0),
+        edge.kind == "reflection",
+        None if gouy is None else (float(gouy[0]), float(gouy[1])),
+    )
+
+
+def edge_scalar(
+    edge: Edge, comp: Component, offsets: np.ndarray, lambda0: float, nr_at: Mapping[str, float]
+) -> np.ndarray:
+    """s(f): the owner's scalar amplitude of ``edge`` over the frequency offsets."""
+    f0 = C_LIGHT / lambda0
+    return comp.type.amplitude(comp.params, edge.coupling, offsets, f0, _port_index(comp, nr_at))
+
+
+def edge_modes(
+    inputs: ModalInputs | None, modes: np.ndarray, parity: np.ndarray, reflection: bool
+) -> tuple[np.ndarray | None, SeparableCoupling | None]:
+    """(d, D) of an edge: the per-mode phase and the dense coupling (either None).
+
+    ``inputs`` None means a plane-wave model (HG00 only, no beam): no Gouy phases and
+    no basis changes. ``parity`` is (-1)^n over the mode list."""
+    diag = None
+    dense = None
+    if inputs is not None:
+        if inputs.gouy is not None:
+            gx, gy = inputs.gouy
+            diag = np.exp(1j * (modes[:, 0] * gx + modes[:, 1] * gy))
+        qx1, qy1, qx2, qy2 = inputs.qx1, inputs.qy1, inputs.qx2, inputs.qy2
+        gamma_x, gamma_y = inputs.gamma_x, inputs.gamma_y
+        same_x = gamma_x == 0.0 and abs(qx1 - qx2) <= BASIS_RTOL * abs(qx2)
+        same_y = gamma_y == 0.0 and abs(qy1 - qy2) <= BASIS_RTOL * abs(qy2)
+        if not (same_x and same_y):
+            n, m = modes[:, 0], modes[:, 1]
+            nx, ny = int(n.max()), int(m.max())
+            lam, n_out = inputs.lambda0, inputs.nr_target
+            kx = (
+                np.eye(nx + 1, dtype=complex) if same_x else k_1d(nx, qx1, qx2, lam, n_out, gamma_x)
+            )
+            ky = (
+                np.eye(ny + 1, dtype=complex) if same_y else k_1d(ny, qy1, qy2, lam, n_out, gamma_y)
+            )
+            if reflection:
+                # The x-parity flip (-1)^n of the output mode, folded into Kx's rows.
+                kx = np.where(np.arange(nx + 1) % 2 == 1, -1.0, 1.0)[:, None] * kx
+            dense = SeparableCoupling(kx, ky, modes)
+    if reflection and dense is None:
+        diag = parity.astype(complex) if diag is None else diag * parity
+    return diag, dense
+
+
 def edge_operator(
     edge: Edge,
     comp: Component,
@@ -92,45 +178,10 @@ def edge_operator(
     parity: np.ndarray,
     nr_at: Mapping[str, float],
 ) -> EdgeOperator:
-    """The operator of ``edge`` (owned by ``comp``) at this parameter point.
-
-    ``trace`` None means a plane-wave model (HG00 only, no beam): no Gouy phases and no
-    basis changes. ``parity`` is (-1)^n over the mode list; ``nr_at`` the refractive
-    index at every node (:attr:`OpticalNetwork.nr <modesim.trace.network.OpticalNetwork.nr>`).
-    """
-    f0 = C_LIGHT / lambda0
-    nr = _port_index(comp, nr_at)
-    scalar = comp.type.amplitude(comp.params, edge.coupling, offsets, f0, nr)
-    diag = None
-    if edge.is_propagation and trace is not None:
-        gx, gy = trace.space_gouy[(edge.source, edge.target)]
-        diag = np.exp(1j * (modes[:, 0] * gx + modes[:, 1] * gy))
-
-    dense = None
-    if trace is not None:
-        gamma_x, gamma_y = comp.type.tilts(comp.params, edge.coupling, nr)
-        qx1, qy1 = trace.propagate(edge)
-        qx2, qy2 = trace.qx[edge.target], trace.qy[edge.target]
-        same_x = gamma_x == 0.0 and abs(qx1 - qx2) <= BASIS_RTOL * abs(qx2)
-        same_y = gamma_y == 0.0 and abs(qy1 - qy2) <= BASIS_RTOL * abs(qy2)
-        if not (same_x and same_y):
-            n, m = modes[:, 0], modes[:, 1]
-            nx, ny = int(n.max()), int(m.max())
-            n_out = edge.nr_target
-            kx = (
-                np.eye(nx + 1, dtype=complex)
-                if same_x
-                else k_1d(nx, qx1, qx2, lambda0, n_out, gamma_x)
-            )
-            ky = (
-                np.eye(ny + 1, dtype=complex)
-                if same_y
-                else k_1d(ny, qy1, qy2, lambda0, n_out, gamma_y)
-            )
-            if edge.kind == "reflection":
-                # The x-parity flip (-1)^n of the output mode, folded into Kx's rows.
-                kx = np.where(np.arange(nx + 1) % 2 == 1, -1.0, 1.0)[:, None] * kx
-            dense = SeparableCoupling(kx, ky, modes)
-    if edge.kind == "reflection" and dense is None:
-        diag = parity.astype(complex) if diag is None else diag * parity
-    return EdgeOperator(scalar, diag, dense)
+    """The operator of ``edge`` (owned by ``comp``) at this parameter point: the scalar
+    of :func:`edge_scalar` and the modal part of :func:`edge_modes`. ``nr_at`` is the
+    refractive index at every node (:attr:`OpticalNetwork.nr
+    <modesim.trace.network.OpticalNetwork.nr>`)."""
+    inputs = modal_inputs(edge, comp, trace, lambda0, nr_at)
+    diag, dense = edge_modes(inputs, modes, parity, edge.kind == "reflection")
+    return EdgeOperator(edge_scalar(edge, comp, offsets, lambda0, nr_at), diag, dense)

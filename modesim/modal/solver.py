@@ -25,7 +25,7 @@ across sweep points.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,6 +33,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
+from modesim.cache import ByteLRU
 from modesim.modal.frequencies import FrequencyPlan
 from modesim.modal.scattering import EdgeOperator
 from modesim.trace.network import Edge
@@ -225,14 +226,14 @@ def solve(
     source_vectors: Mapping[str, np.ndarray],
     n_modes: int,
     serials: Sequence[int] | None = None,
-    factor_cache: dict | None = None,
+    factor_cache: ByteLRU[BlockSolver] | None = None,
 ) -> Fields:
     """Solve the network equations block by block (see module docstring).
 
     ``operators[e]`` is the operator of network edge e; ``modulator_factors[link]`` the
     sideband factor of each modulator link; ``source_vectors[laser]`` the (N,) amplitudes
     the laser emits at its output node. With ``serials`` (a number identifying each
-    operator's values) and a ``factor_cache`` dict, the factorisation of a block whose
+    operator's values) and a ``factor_cache`` (bounded by bytes), the factorisation of a block whose
     internal operators are unchanged since an earlier call is reused: a sweep of a
     parameter outside a cavity does not re-factor the cavity.
     """
@@ -282,10 +283,8 @@ def solve(
             solver = factor_cache.get(key)
         if solver is None:
             solver = _factor_block(block, local, edges, operators, modulator_factors, n_modes)
-            if key is not None:
-                if len(factor_cache) > 1000:
-                    factor_cache.clear()
-                factor_cache[key] = solver
+            if key is not None and factor_cache is not None:
+                factor_cache.put(key, solver)
         x = solver(rhs)
         for s, i in local.items():
             values[row[s]] = x[i]
@@ -299,7 +298,19 @@ def _edge_scalar(se: StateEdge, op: EdgeOperator, modulator_factors) -> complex:
     return c
 
 
-def _factor_block(block, local, edges, operators, modulator_factors, n_modes):
+@dataclass(frozen=True)
+class BlockSolver:
+    """A factorised block: ``solve(rhs)`` with rhs (n, N) -> x (n, N); ``nbytes`` the
+    memory its factors hold."""
+
+    solve: Callable[[np.ndarray], np.ndarray]
+    nbytes: int
+
+    def __call__(self, rhs: np.ndarray) -> np.ndarray:
+        return self.solve(rhs)
+
+
+def _factor_block(block, local, edges, operators, modulator_factors, n_modes) -> BlockSolver:
     """Factorise (I - B) of one SCC (B its internal edges); returns rhs (n, N) -> x."""
     n = len(local)
     dense_inside = any(operators[edges[k].edge].dense is not None for k in block.inner)
@@ -316,11 +327,7 @@ def _factor_block(block, local, edges, operators, modulator_factors, n_modes):
             d = np.ones(n_modes) if op.diag is None else op.diag
             mat[:, local[se.dst], local[se.src]] -= c * d
         inv = np.linalg.inv(mat)
-
-        def solve_diagonal(rhs: np.ndarray) -> np.ndarray:
-            return np.einsum("mij,jm->im", inv, rhs)
-
-        return solve_diagonal
+        return BlockSolver(lambda rhs: np.einsum("mij,jm->im", inv, rhs), inv.nbytes)
     # General: sparse LU over (state, mode).
     rows, cols, vals = [np.arange(n * n_modes)], [np.arange(n * n_modes)], [np.ones(n * n_modes)]
     eye = np.arange(n_modes)
@@ -347,11 +354,8 @@ def _factor_block(block, local, edges, operators, modulator_factors, n_modes):
         shape=(n * n_modes, n * n_modes),
     )
     lu = splu(a)
-
-    def solve_sparse(rhs: np.ndarray) -> np.ndarray:
-        return lu.solve(rhs.reshape(-1)).reshape(n, n_modes)
-
-    return solve_sparse
+    size = 16 * int(lu.L.nnz + lu.U.nnz) + 16 * n * n_modes
+    return BlockSolver(lambda rhs: lu.solve(rhs.reshape(-1)).reshape(n, n_modes), size)
 
 
 def laser_vector(

@@ -69,7 +69,7 @@ class OutputInfo:
 
     @classmethod
     def from_spec(cls, spec: Any) -> OutputInfo:
-        """Copy any object with the attributes of ``modesim.simulation.OutputSpec``
+        """Copy any object with the attributes of ``modesim.detectors.base.OutputSpec``
         into a plain, picklable OutputInfo."""
         return cls(
             name=str(spec.name),

@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
+from modesim.detectors.base import OutputSpec
 from modesim.errors import ModesimError
 from modesim.results import Axis, AxisParam
-from modesim.simulation import OutputSpec
 from modesim.sweep.engine import SweepJob, job_meta
 from modesim.sweep.grid import Grid
 

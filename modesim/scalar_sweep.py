@@ -1,0 +1,151 @@
+"""Sweeps that change only scalar amplitudes, evaluated for a whole chunk at once.
+
+A chunk qualifies when every parameter its points set, and every parameter computed
+from those, is an *amplitude parameter* of its component
+(:attr:`ComponentType.amplitude_params <modesim.components.base.ComponentType.amplitude_params>`:
+a mirror's or beamsplitter's tuning, a laser's power and phase) or a ``var`` feeding
+only such parameters. Then the network, the beam trace, the frequency plan, the mode
+couplings and the per-mode phases are those of the chunk's first point, which is
+prepared as any point is (and so validated as any point is); the other points differ in
+the scalar amplitudes of the couplings of the swept components and in the lasers'
+vectors. Those are evaluated as arrays over the points and the network equations are
+solved together (:func:`modesim.modal.batch.solve_batch`).
+
+Each point's values are still evaluated and checked one by one (the parameter
+expressions and their type and range checks are the builder's); a point that fails its
+checks sends the whole chunk back to the point-by-point path, which reports it exactly
+as a single run would.
+"""
+
+from __future__ import annotations
+
+from collections import ChainMap
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from modesim.constants import C_LIGHT
+from modesim.modal.batch import solve_batch
+from modesim.model.program import Program, evaluate_slot
+from modesim.model.values import BadValue, coerce_value
+
+if TYPE_CHECKING:
+    from modesim.simulation import Prepared, Simulation
+
+__all__ = ["ScalarSweep", "plan_scalar_sweep"]
+
+
+@dataclass(frozen=True)
+class ScalarSweep:
+    """What a chunk's points change: ``targets`` (as given) -> slot keys, the slots
+    computed from them in evaluation order, and per component the amplitude
+    parameters that vary."""
+
+    targets: tuple[str, ...]
+    keys: tuple[str, ...]
+    derived: tuple[str, ...]
+    params: Mapping[str, tuple[tuple[str, str], ...]]  # component -> ((param, slot key), ...)
+
+
+def plan_scalar_sweep(program: Any, points: Sequence[Mapping[str, Any]]) -> ScalarSweep | None:
+    """The plan of a chunk whose points change only amplitude parameters, or None."""
+    if not isinstance(program, Program) or len(points) < 2:
+        return None
+    targets = tuple(points[0])
+    if not targets or any(tuple(p) != targets for p in points):
+        return None
+    keys = []
+    for t in targets:
+        key = program.slot_key(str(t))
+        if key is None:
+            return None
+        keys.append(key)
+    affected = set(keys)
+    stack = list(keys)
+    while stack:
+        for dep in program.dependents.get(stack.pop(), ()):
+            if dep not in affected:
+                affected.add(dep)
+                stack.append(dep)
+    params: dict[str, list[tuple[str, str]]] = {}
+    for key in affected:
+        slot = program.slots[key]
+        entry = program.structure.by_name.get(slot.owner)
+        if entry is None or slot.param is None:
+            return None
+        category = entry.spec.category
+        if category == "variable":
+            continue
+        if category != "component":
+            return None
+        from modesim.components import component_type
+
+        if slot.param.name not in component_type(entry.spec.name).amplitude_params:
+            return None
+        params.setdefault(slot.owner, []).append((slot.param.name, key))
+    derived = tuple(k for k in program.order if k in affected and k not in keys)
+    return ScalarSweep(targets, tuple(keys), derived, {k: tuple(v) for k, v in params.items()})
+
+
+def point_values(
+    program: Program, plan: ScalarSweep, points: Sequence[Mapping[str, Any]]
+) -> dict[str, np.ndarray] | None:
+    """Every varying slot's value at every point, shape (P,), checked as the builder
+    checks them; None when a point fails (the point-by-point path then reports it)."""
+    out: dict[str, list[Any]] = {k: [] for k in (*plan.keys, *plan.derived)}
+    for p in points:
+        local: dict[str, Any] = {}
+        for t, key in zip(plan.targets, plan.keys, strict=True):
+            local[key] = p[t]
+        values = ChainMap(local, dict(program.values))  # type: ignore[arg-type]
+        for key in plan.derived:
+            if evaluate_slot(program.slots[key], values) is not None:  # type: ignore[arg-type]
+                return None
+        for key in out:
+            slot = program.slots[key]
+            try:
+                v = values[key] if slot.param is None else coerce_value(values[key], slot.param)
+            except BadValue:
+                return None
+            if isinstance(v, complex | tuple) or not np.isfinite(v):
+                return None
+            out[key].append(v)
+    return {k: np.asarray(v, dtype=float) for k, v in out.items()}
+
+
+def solve_scalar_sweep(
+    sim: Simulation, pre: Prepared, plan: ScalarSweep, values: Mapping[str, np.ndarray]
+) -> np.ndarray:
+    """The amplitudes (P, n_reachable, N) of every point of the chunk."""
+    P = len(next(iter(values.values())))
+    model = pre.model
+    f0 = C_LIGHT / model.lambda0
+    nr_at = pre.network.nr
+    scalars: dict[int, np.ndarray] = {}
+    sources: dict[str, np.ndarray] = dict(pre.sources)
+    for name, varying in plan.params.items():
+        comp = model.components[name]
+        batch_params = dict(comp.params)
+        for pname, key in varying:
+            batch_params[pname] = values[key]
+        ctype = comp.type
+        emission = ctype.emission(batch_params)
+        if emission is not None and name in pre.lasers:
+            unit = sim.unit_laser(pre, name)
+            amp = np.sqrt(np.asarray(emission.P, dtype=float)) * np.exp(
+                1j * np.radians(np.asarray(emission.phase, dtype=float))
+            )
+            sources[name] = np.broadcast_to(amp, (P,))[:, None] * unit[None, :]
+        for ei, e in enumerate(pre.network.edges):
+            if e.owner != name:
+                continue
+
+            def nr(port: str, _c: str = name) -> float:
+                return nr_at.get(f"{_c}.{port}.i", 1.0)
+
+            s = ctype.amplitude(batch_params, e.coupling, pre.offsets, f0, nr)
+            scalars[ei] = np.broadcast_to(s, (P, len(pre.offsets)))
+    factors = {li: np.asarray(c) for li, c in pre.factors.items()}
+    return solve_batch(pre.structure, pre.operators, scalars, factors, sources, len(sim.modes), P)

@@ -112,8 +112,14 @@ class Beamsplitter(SurfaceType):
             )
         return readonly(mx), readonly(my), None
 
-    def tuning_cosine(self, params: Mapping[str, Any], port: str, nr: PortIndex) -> float:
-        return math.cos(math.radians(float(params["alpha"])))
+    side_ports = ("p1", "p3")
+
+    def cosines(self, params: Mapping[str, Any], n1: float, n2: float) -> tuple[float, float]:
+        """cos alpha1 and cos alpha2, n1 sin alpha1 = n2 sin alpha2 (clipped at total
+        internal reflection, where the trace reports the coupling as an error)."""
+        alpha = math.radians(float(params["alpha"]))
+        s2 = min(1.0, abs(n1 / n2 * math.sin(alpha)))
+        return math.cos(alpha), math.sqrt(1.0 - s2 * s2)
 
     def tilts(
         self, params: Mapping[str, Any], coupling: Coupling, nr: PortIndex

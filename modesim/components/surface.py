@@ -208,9 +208,13 @@ class SurfaceType(ComponentType, abstract=True):
             return float(params["R"])
         return float(params["T"])
 
-    def incidence_cosine(self, params: Mapping[str, Any], port: str, nr: PortIndex) -> float:
-        """cos of the angle of incidence on the side of ``port`` (1 for a mirror)."""
-        return 1.0
+    #: A port on each side of the surface: (front, back).
+    side_ports: ClassVar[tuple[str, str]] = ("p1", "p2")
+
+    def cosines(self, params: Mapping[str, Any], n1: float, n2: float) -> tuple[float, float]:
+        """cos of the angle of incidence on the front and on the back (1, 1 for a
+        mirror)."""
+        return 1.0, 1.0
 
     def amplitude(
         self,
@@ -220,18 +224,31 @@ class SurfaceType(ComponentType, abstract=True):
         f0: float,
         nr: PortIndex,
     ) -> np.ndarray:
-        if not coupling.is_reflection:
-            return np.full(len(offsets), 1j * math.sqrt(float(params["T"])))
-        r = math.sqrt(float(params["R"]))
-        phi = np.radians(np.asarray(params["phi"], dtype=float))
-        if phi.ndim == 0 and phi == 0.0:
-            return np.full(len(offsets), r, dtype=complex)
-        sign = 1.0 if self.is_front(coupling.source) else -1.0
-        cos = self.tuning_cosine(params, coupling.source, nr)
-        phi_f = phi[..., None] * ((f0 + offsets) / f0)
-        return r * np.exp(2j * sign * cos * phi_f)
+        """Reflection and transmission amplitudes with the tuning phase.
 
-    def tuning_cosine(self, params: Mapping[str, Any], port: str, nr: PortIndex) -> float:
-        """The factor on the tuning phase of a reflection at ``port`` (FINESSE 3.0.2:
-        cos(alpha) of the front angle on both sides)."""
-        return 1.0
+        phi_f = radians(phi) (f0 + f)/f0 is the tuning at the frequency f0 + f. With the
+        same index n1 = n2 on both sides (FINESSE 3.0.2): front r exp(2i phi_f c1), back
+        r exp(-2i phi_f c1), transmission i t (c1 = cos alpha1). Between media of
+        different index the tuning, a displacement, is an optical path scaled by the
+        index of each side (FINESSE 3.0.2, Living Rev. Relativ. 19:3, eq. 2.25 with
+        N = -1): front r exp(i phi_r1), phi_r1 = 2 phi_f n1 c1; back r exp(i phi_r2),
+        phi_r2 = -2 phi_f n2 c2; transmission t exp(i (pi/2 + (phi_r1 + phi_r2)/2))."""
+        r = math.sqrt(float(params["R"]))
+        t = math.sqrt(float(params["T"]))
+        phi = np.radians(np.asarray(params["phi"], dtype=float))
+        front, back = self.side_ports
+        n1, n2 = nr(front), nr(back)
+        c1, c2 = self.cosines(params, n1, n2)
+        phi_f = phi[..., None] * ((f0 + offsets) / f0)
+        if n1 == n2:
+            if not coupling.is_reflection:
+                return np.full(len(offsets), 1j * t)
+            if phi.ndim == 0 and phi == 0.0:
+                return np.full(len(offsets), r, dtype=complex)
+            sign = 1.0 if self.is_front(coupling.source) else -1.0
+            return r * np.exp(2j * sign * c1 * phi_f)
+        phi_r1 = 2.0 * n1 * c1 * phi_f
+        phi_r2 = -2.0 * n2 * c2 * phi_f
+        if not coupling.is_reflection:
+            return t * np.exp(1j * (0.5 * math.pi + 0.5 * (phi_r1 + phi_r2)))
+        return r * np.exp(1j * (phi_r1 if self.is_front(coupling.source) else phi_r2))

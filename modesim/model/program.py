@@ -17,6 +17,7 @@ from types import MappingProxyType
 from typing import Any
 
 from modesim.errors import Diagnostic, ModesimError, did_you_mean
+from modesim.language._gc import gc_paused
 from modesim.model.assemble import Structure, assemble
 from modesim.model.core import Model, Value, unknown_parameter
 from modesim.model.diagnostics import Report
@@ -122,6 +123,11 @@ class Program:
     def apply(self, model: Model, overrides: Mapping[str, Value]) -> Model:
         """A new model with parameter values replaced and every dependent expression
         re-evaluated (see :func:`apply_overrides`); of the class of ``model``."""
+        # Re-assembly allocates a model's worth of small acyclic objects: as the build.
+        with gc_paused():
+            return self._apply(model, overrides)
+
+    def _apply(self, model: Model, overrides: Mapping[str, Value]) -> Model:
         new_values = dict(self.values)
         fixed = set(self.fixed)
         changed = []

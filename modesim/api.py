@@ -3,14 +3,36 @@ result files -> :class:`~modesim.results.Result` (:func:`open_result`)."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from modesim.errors import ModesimError
-from modesim.model.core import Model
+from modesim.model import core
 
 if TYPE_CHECKING:
     from modesim.results import Result
+
+
+@dataclass(frozen=True)
+class Model(core.Model):
+    """The model the public API hands out: :class:`modesim.model.core.Model` (immutable;
+    ``with_overrides`` returns another of this class) plus :meth:`run`."""
+
+    def run(
+        self,
+        maxtem: int | None = None,
+        overrides: Mapping[str, Any] | None = None,
+        progress: Any = None,
+    ) -> Result:
+        """Run the layout's analysis (noxaxis, xaxis, x2axis, x3axis) and return a
+        :class:`modesim.results.Result`: numpy arrays by output name (``result['P']``),
+        the axes, and ``to_hdf5(path)``. ``maxtem`` overrides ``modes(...)``;
+        ``overrides`` are applied first (see :meth:`with_overrides`)."""
+        from modesim.runner import run_model
+
+        return run_model(self, maxtem=maxtem, overrides=overrides, progress=progress)
 
 
 def parse(text: str, filename: str = "<string>") -> Model:
@@ -19,11 +41,10 @@ def parse(text: str, filename: str = "<string>") -> Model:
     Raises :class:`~modesim.errors.ModesimError` listing every syntax or
     validation problem, each with ``filename:line:col`` and a suggestion.
     """
-    from modesim.language.parser import parse_script
-    from modesim.model.build import build_model
+    from modesim.model.build import model_from_text
 
-    script = parse_script(text, filename)
-    return build_model(script, text, filename)
+    built = model_from_text(text, filename)
+    return Model(**{f.name: getattr(built, f.name) for f in fields(built)})
 
 
 def load(path: str | Path) -> Model:

@@ -386,9 +386,9 @@ def compute(ref: Reference, command: str = "modesim regress") -> Result:
     append = ref.append
 
     def parse(layout: str, filename: str) -> Any:
-        from modesim.api import parse as parse_layout
+        from modesim.model.build import model_from_text
 
-        return parse_layout(layout + append, filename)
+        return model_from_text(layout + append, filename)
 
     job = plan_job(ref.config, command=command, parse=parse)
     if append:

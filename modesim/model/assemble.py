@@ -18,6 +18,7 @@ from functools import cache, cached_property
 from types import MappingProxyType
 from typing import Any, NamedTuple
 
+from modesim.detectors.registry import detector_type
 from modesim.elements.registry import COMMAND_TABLE
 from modesim.elements.spec import ElementSpec, ParamSpec
 from modesim.errors import Diagnostic, ModesimError, SourcePos
@@ -32,7 +33,6 @@ from modesim.model.core import (
     Model,
     ParameterProgram,
 )
-from modesim.model.detector_kinds import detector_node, detector_problems
 from modesim.model.diagnostics import sorted_diagnostics
 from modesim.model.plans import ComponentPlan
 from modesim.model.values import BadValue, coerce_value, describe
@@ -185,9 +185,10 @@ def _assemble(
             )
         elif cat == "detector":
             params.update(e.extra)
-            for problem in detector_problems(e.spec.name, params):
+            dtype = detector_type(e.spec.name)
+            for problem in dtype.check_params(params):
                 err(f"{describe(e.spec, e.name)}: {problem.message}", e.pos, problem.hint)
-            node = detector_node(e.spec.name, params)
+            node = dtype.node(params)
             detectors[e.name] = Detector(e.name, e.spec.name, node, MappingProxyType(params), e.pos)
         elif cat == "variable":
             variables[e.name] = params["value"]

@@ -63,6 +63,16 @@ def build_model(
         return _build(syntax_tree, source, fname)
 
 
+def model_from_text(text: str, filename: str = "<string>") -> Model:
+    """Parse and build a layout given as text (``filename`` labels its diagnostics).
+
+    Raises :class:`ModesimError` listing every syntax or validation problem, each with
+    ``filename:line:col`` and a suggestion."""
+    from modesim.language.parser import parse_script
+
+    return build_model(parse_script(text, filename), text, filename)
+
+
 def _build(script: Script, source: str, filename: str) -> Model:
     report = Report()
     declared = declare(script, report)

@@ -320,20 +320,6 @@ class Model:
         # module: without a program its parameters' units are unknown.
         return ""
 
-    def run(
-        self,
-        maxtem: int | None = None,
-        overrides: Mapping[str, Value] | None = None,
-        progress: Any = None,
-    ) -> Any:
-        """Run the layout's analysis (noxaxis, xaxis, x2axis, x3axis) and return a
-        :class:`modesim.results.Result`: numpy arrays by output name (``result['P']``),
-        the axes, and ``to_hdf5(path)``. ``maxtem`` overrides ``modes(...)``;
-        ``overrides`` are applied first (see :meth:`with_overrides`)."""
-        from modesim.runner import run_model
-
-        return run_model(self, maxtem=maxtem, overrides=overrides, progress=progress)
-
 
 def _plain_owner(model: Model, target: str) -> tuple[Component | Detector, str]:
     """(owner, parameter name) of ``target`` in a model assembled by hand (no

@@ -548,7 +548,7 @@ def plan_job(
     """Turn a config into a :class:`SweepJob`: read and parse the layout, apply the
     overrides, build and check the axes. ``factory`` builds the simulation in each
     executor (default: :func:`simulation_from_layout`); ``parse(text, filename)``
-    gives the model (default: :func:`modesim.api.parse`)."""
+    gives the model (default: :func:`modesim.model.build.model_from_text`)."""
     layout_path = config.layout_path
     if not os.path.isfile(layout_path):
         raise ModesimError(
@@ -561,7 +561,7 @@ def plan_job(
         )
     layout = Path(layout_path).read_text(encoding="utf-8")
     if parse is None:
-        from modesim.api import parse
+        from modesim.model.build import model_from_text as parse
     model = parse(layout, layout_path)
     if config.overrides:
         for target, value in config.overrides.items():

@@ -66,10 +66,10 @@ def simulation_from_layout(
 ) -> Any:
     """Parse ``layout`` (text of file ``filename``), apply ``overrides`` and build a
     :class:`modesim.simulation.Simulation` at mode order ``maxtem``."""
-    from modesim.api import parse
+    from modesim.model.build import model_from_text
     from modesim.simulation import Simulation
 
-    model = parse(layout, filename)
+    model = model_from_text(layout, filename)
     if overrides:
         model = model.with_overrides(dict(overrides))
     return Simulation(model, maxtem=maxtem)

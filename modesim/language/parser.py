@@ -438,9 +438,10 @@ class _ToSyntax(Transformer):
         # The parenthesised expression spans its parentheses (for error carets).
         return replace(expr, pos=_span(lpar, rpar))
 
-    # The one-child alternatives of the precedence levels (expr: term, term:
-    # factor, factor: atom, atom: array) pass their child through; itemgetter is a
-    # C callable, so these most frequent reductions cost no Python call.
+    # The one-child alternatives of the precedence levels (an atom, product or
+    # unary that is an expr, term or factor; an array that is an atom) pass their
+    # child through; itemgetter is a C callable, so these most frequent reductions
+    # cost no Python call.
     expr = term = factor = atom = staticmethod(itemgetter(0))
 
     @staticmethod

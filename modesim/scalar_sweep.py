@@ -99,7 +99,7 @@ def point_values(
         local: dict[str, Any] = {}
         for t, key in zip(plan.targets, plan.keys, strict=True):
             local[key] = p[t]
-        values = ChainMap(local, dict(program.values))  # type: ignore[arg-type]
+        values: ChainMap[str, Any] = ChainMap(local, program.values)  # type: ignore[arg-type]
         for key in plan.derived:
             if evaluate_slot(program.slots[key], values) is not None:  # type: ignore[arg-type]
                 return None

@@ -31,6 +31,7 @@ from modesim.modal.solver import (
     solve,
 )
 from modesim.model.core import Model, ModeSelection
+from modesim.model.program import Program
 from modesim.scalar_sweep import plan_scalar_sweep, point_values, solve_scalar_sweep
 from modesim.trace.network import Edge, OpticalNetwork, build_network
 from modesim.trace.tracer import BeamTrace, trace_beam
@@ -105,7 +106,7 @@ class Simulation:
         # Caches of what does not change between sweep points (see the methods).
         self._trace_cache: tuple[tuple, BeamTrace] | None = None
         self._network_cache: tuple[tuple, OpticalNetwork] | None = None
-        self._op_cache: ByteLRU[tuple[int, EdgeOperator]] = ByteLRU(OPERATOR_CACHE_BYTES)
+        self._op_cache: ByteLRU[tuple[int, tuple[Any, Any]]] = ByteLRU(OPERATOR_CACHE_BYTES)
         self._serial = 0
         self._fields_cache: tuple[tuple, Fields] | None = None
         self._factor_cache: ByteLRU[BlockSolver] = ByteLRU(FACTOR_CACHE_BYTES)
@@ -351,7 +352,7 @@ class Simulation:
         """The outputs of a chunk that changes only amplitude parameters, or None."""
         program = self.model.program
         plan = plan_scalar_sweep(program, points)
-        if plan is None:
+        if plan is None or not isinstance(program, Program):
             return None
         values = point_values(program, plan, points)
         if values is None:

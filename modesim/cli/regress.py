@@ -12,6 +12,7 @@ printing what changed.
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 import click
 
@@ -47,7 +48,7 @@ def regress_command(directory: str, update: bool) -> None:
                 click.echo(f"{ref.name}: unchanged")
         click.echo(f"{changed} of {len(refs)} references rewritten")
         return
-    rows = []
+    rows: list[Any] = []
     for ref in refs:
         rows.extend(check(ref, command=f"modesim regress {directory}"))
     click.echo(format_table(rows))

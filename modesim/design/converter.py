@@ -103,6 +103,7 @@ def design_converter(
         z0 = math.pi * w0 * w0 / lambda0
         f = z0 / (1.0 + 1.0 / _SQRT2)
     else:
+        assert f is not None  # one of w0, f was given (checked above)
         z0 = f * (1.0 + 1.0 / _SQRT2)
         w0 = math.sqrt(z0 * lambda0 / math.pi)
     d = _SQRT2 * f

@@ -82,7 +82,7 @@ def plan_frequencies(model: Model) -> FrequencyPlan:
         i = int(np.argmin(np.abs(offsets - f)))
         return i if abs(offsets[i] - f) <= FREQ_TOL else None
 
-    laser_index = {name: idx(em.f) for name, em in emitters.items()}
+    laser_index = {name: i for name, em in emitters.items() if (i := idx(em.f)) is not None}
     links = []
     for name, m in mods.items():
         for src, f in enumerate(offsets):

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -75,6 +76,8 @@ def _parse_mode(item: object, what: str, pos: SourcePos | None) -> tuple[int, in
         if len(item) == 2 and item.isdigit():
             return int(item[0]), int(item[1])
         raise ModesimError.at(f"{what}: cannot read mode {item!r}", pos, hint)
+    n: Any
+    m: Any
     try:
         n, m = item  # type: ignore[misc]
     except (TypeError, ValueError):
@@ -210,6 +213,8 @@ class ModeIndex:
         return int((self.modes[:, 0] + self.modes[:, 1]).max())
 
     def __contains__(self, nm: object) -> bool:
+        n: Any
+        m: Any
         try:
             n, m = nm  # type: ignore[misc]
             n, m = int(n), int(m)

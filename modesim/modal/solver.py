@@ -25,7 +25,7 @@ across sweep points.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -154,8 +154,8 @@ def build_structure(
     _, labels = connected_components(graph.tocsr(), directed=True, connection="strong")
 
     comp_states: dict[int, list[int]] = {}
-    for s in reachable:
-        comp_states.setdefault(int(labels[s]), []).append(int(s))
+    for state in reachable:
+        comp_states.setdefault(int(labels[state]), []).append(int(state))
     inner: dict[int, list[int]] = {c: [] for c in comp_states}
     incoming: dict[int, list[int]] = {c: [] for c in comp_states}
     succ: dict[int, set[int]] = {c: set() for c in comp_states}
@@ -225,7 +225,7 @@ def solve(
     modulator_factors: Mapping[int, complex],
     source_vectors: Mapping[str, np.ndarray],
     n_modes: int,
-    serials: Sequence[int] | None = None,
+    serials: Sequence[Hashable] | None = None,
     factor_cache: ByteLRU[BlockSolver] | None = None,
 ) -> Fields:
     """Solve the network equations block by block (see module docstring).

@@ -174,8 +174,10 @@ def inverse_propagate_q(
     """The q1 that ``M`` maps onto q2 (the inverse ABCD law):
     q1 = nr1 (B - D q2/nr2) / (C q2/nr2 - A)."""
     M = np.asarray(M, dtype=float)
-    qr = np.asarray(q2, dtype=complex) / nr2
-    return nr1 * (M[..., 0, 1] - M[..., 1, 1] * qr) / (M[..., 1, 0] * qr - M[..., 0, 0])
+    qr = np.asarray(q2, dtype=complex) / np.asarray(nr2, dtype=float)
+    n1 = np.asarray(nr1, dtype=float)
+    out: np.ndarray = n1 * (M[..., 0, 1] - M[..., 1, 1] * qr) / (M[..., 1, 0] * qr - M[..., 0, 0])
+    return out
 
 
 def gouy_shift(M: ArrayLike, q1: ArrayLike, nr1: ArrayLike = 1.0) -> np.ndarray:

@@ -10,6 +10,7 @@ the parameter values that were actually simulated, in the parameter's own units
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -17,7 +18,7 @@ import numpy as np
 SCALES = ("lin", "log")
 
 
-def frozen_array(values: object, dtype: object = np.float64) -> np.ndarray:
+def frozen_array(values: Any, dtype: Any = np.float64) -> np.ndarray:
     """A read-only 1-D copy of ``values`` (so that frozen dataclasses stay frozen)."""
     arr = np.array(values, dtype=dtype, copy=True).reshape(-1)
     arr.flags.writeable = False

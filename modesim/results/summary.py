@@ -3,14 +3,17 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from modesim.results.result import Result
 
 
-def format_number(x: complex | float) -> str:
+def format_number(value: object) -> str:
     """Six significant digits; complex numbers as ``a+bj``."""
-    x = complex(x) if np.iscomplexobj(x) else float(x)
+    v: Any = value
+    x = complex(v) if np.iscomplexobj(v) else float(v)
     if isinstance(x, complex):
         sign = "-" if x.imag < 0 or (x.imag == 0 and np.signbit(x.imag)) else "+"
         return f"{x.real:.6g}{sign}{abs(x.imag):.6g}j"

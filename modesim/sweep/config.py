@@ -90,7 +90,7 @@ class ParamRange:
     units: str | None = None
     pos: SourcePos | None = None
 
-    def resolve_values(self) -> Sequence[float]:
+    def resolve_values(self) -> Sequence[float] | Any:
         if self.values is not None:
             return self.values
         assert self.start is not None and self.stop is not None and self.steps is not None

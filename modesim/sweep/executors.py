@@ -252,7 +252,7 @@ class LocalProcessExecutor(Executor):
                 f"--workers must be at least 1 (got {workers})", suggestion="e.g. --workers 2"
             )
         self.workers = workers
-        self._ctx = multiprocessing.get_context(start_method)
+        self._ctx: Any = multiprocessing.get_context(start_method)
         self._poll = poll
         self._procs: list[Any] = []
         self._tasks: Any = None

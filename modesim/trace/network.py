@@ -205,9 +205,7 @@ def build_network(model: Model) -> OpticalNetwork:
             tgt = node_name(cb, pb, "i")
             if src not in succ or tgt not in succ:
                 continue
-            edges.append(
-                Edge(src, tgt, sp.name, "propagation", mx, my, nr[src], nr[tgt], length)
-            )
+            edges.append(Edge(src, tgt, sp.name, "propagation", mx, my, nr[src], nr[tgt], length))
             succ[src].append(tgt)
 
     return OpticalNetwork(

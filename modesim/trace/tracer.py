@@ -213,6 +213,7 @@ def _from_node(
     excl: dict[str, None] = dict(exclude or {})
     order, children = _bfs(forest.net, node)
     root: _Tree | None = None
+    parent: _Tree | None
     sub: dict[str, _Tree] = {}
     for i, n in enumerate(order):
         if n in excl or (sym and opposite(n) in excl):

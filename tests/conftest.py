@@ -39,3 +39,17 @@ def read_terminal(
 def on_terminal() -> Callable[..., tuple[str, subprocess.Popen]]:
     """:func:`read_terminal` as a fixture."""
     return read_terminal
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """Under CI (MODESIM_REQUIRE_FINESSE=1, set by .ci/run) a FINESSE cross-check that
+    skips is a failure: the comparisons must run, not vanish."""
+    outcome = yield
+    report = outcome.get_result()
+    if os.environ.get("MODESIM_REQUIRE_FINESSE") != "1" or not report.skipped:
+        return
+    reason = str(report.longrepr).lower()
+    if "finesse" in item.keywords or "finesse" in reason:
+        report.outcome = "failed"
+        report.longrepr = f"FINESSE cross-check skipped under MODESIM_REQUIRE_FINESSE=1: {reason}"

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+import pytest
 from click.testing import CliRunner
 
 from modesim.cli import main
@@ -21,6 +22,7 @@ def regress(*args):
     return CliRunner().invoke(main, ["regress", *map(str, args)])
 
 
+@pytest.mark.slow  # reruns the references: several seconds
 def test_every_reference_passes():
     r = regress(REFERENCE)
     assert r.exit_code == 0, r.output
@@ -41,6 +43,7 @@ def test_every_paper_layout_and_config_has_a_reference():
         assert ref.expected.is_file(), f"{ref.name}: expected result missing"
 
 
+@pytest.mark.slow  # reruns the references: several seconds
 def test_a_tampered_reference_fails(tmp_path):
     shutil.copytree(PAPER, tmp_path / "paper")
     shutil.copytree(REFERENCE, tmp_path / "reference")
@@ -59,6 +62,7 @@ def test_a_tampered_reference_fails(tmp_path):
     assert r.output.splitlines()[-1].startswith("FAIL: 1 of ")
 
 
+@pytest.mark.slow  # reruns the references: several seconds
 def test_update_restores_a_tampered_reference(tmp_path):
     shutil.copytree(PAPER, tmp_path / "paper")
     shutil.copytree(REFERENCE, tmp_path / "reference")

@@ -53,3 +53,24 @@ def pytest_runtest_makereport(item, call):
     if "finesse" in item.keywords or "finesse" in reason:
         report.outcome = "failed"
         report.longrepr = f"FINESSE cross-check skipped under MODESIM_REQUIRE_FINESSE=1: {reason}"
+
+
+_finesse_module_skips: list[str] = []
+
+
+def pytest_collectreport(report):
+    """A module that skips at import (``pytest.importorskip("finesse")``) counts too."""
+    if (
+        os.environ.get("MODESIM_REQUIRE_FINESSE") == "1"
+        and report.skipped
+        and "finesse" in str(report.longrepr).lower()
+    ):
+        _finesse_module_skips.append(report.nodeid)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    if _finesse_module_skips:
+        print("\nFINESSE cross-check modules skipped under MODESIM_REQUIRE_FINESSE=1:")
+        for nodeid in _finesse_module_skips:
+            print(f"  {nodeid}")
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED

@@ -4,6 +4,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 from click.testing import CliRunner
 
 import modesim
@@ -18,6 +19,7 @@ def _block_after(marker: str) -> str:
     return re.search(r"```\n(.*?)```", tail, re.S).group(1)
 
 
+@pytest.mark.slow
 def test_tour_layout_runs_and_gives_every_output():
     text = _block_after("A layout, in brief")
     model = modesim.parse(text, "README.md")

@@ -249,6 +249,7 @@ def test_two_dimensional_sweep_config(work):
         assert f.attrs["complete"] == 1 and "config" in f["sweep"].attrs
 
 
+@pytest.mark.slow
 def test_workers_2_equal_workers_1_bit_for_bit(work):
     sweep_config(work / "scan.toml", steps=5)
     assert invoke("sweep", "scan.toml", "-o", "one.h5", "-q").exit_code == 0
@@ -261,6 +262,7 @@ def test_workers_2_equal_workers_1_bit_for_bit(work):
             assert one.trace[node][plane].tobytes() == two.trace[node][plane].tobytes()
 
 
+@pytest.mark.slow
 def test_sweep_refuses_to_overwrite_and_to_resume_another_sweep(work):
     sweep_config(work / "scan.toml")
     assert invoke("sweep", "scan.toml", "-q").exit_code == 0
@@ -296,6 +298,7 @@ def _cli(args: list[str], env: dict[str, str] | None = None, **kw) -> subprocess
     )
 
 
+@pytest.mark.slow
 def test_killed_sweep_resumes_to_the_uninterrupted_numbers(work):
     # 2 x 300 points in chunks of 2, the file rewritten after every chunk: a run long
     # enough to be caught in the middle however fast the simulation is
@@ -331,6 +334,7 @@ def _wait_for_saved_points(proc: subprocess.Popen, out: Path, n: int) -> None:
     raise AssertionError("the sweep made no progress")
 
 
+@pytest.mark.slow
 def test_ctrl_c_saves_the_sweep_and_says_how_to_continue(work):
     sweep_config(work / "scan.toml", steps=299, extra="checkpoint_interval = 0", chunk=2)
     proc = _cli(["sweep", "scan.toml"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -355,6 +359,7 @@ def _run_on_terminal(on_terminal, args: list[str]) -> tuple[str, str]:
     return text, stdout
 
 
+@pytest.mark.slow
 def test_progress_bar_appears_on_a_terminal(work, on_terminal):
     # the bar's delay is set to 0 so that the test does not depend on how fast it runs
     text, stdout = _run_on_terminal(on_terminal, ["run", "cavity.kat"])
@@ -362,11 +367,13 @@ def test_progress_bar_appears_on_a_terminal(work, on_terminal):
     assert "wrote cavity.h5 (21 points)" in stdout and "\r" not in stdout
 
 
+@pytest.mark.slow
 def test_quiet_hides_the_progress_bar_on_a_terminal(work, on_terminal):
     text, stdout = _run_on_terminal(on_terminal, ["run", "cavity.kat", "--quiet"])
     assert text == "" and stdout == ""
 
 
+@pytest.mark.slow
 def test_no_progress_bar_when_stderr_is_not_a_terminal(work):
     proc = _cli(
         ["run", "cavity.kat"],
@@ -391,6 +398,7 @@ def test_show_prints_metadata_and_outputs(work):
     assert res.exit_code == 2 and "no such file" in res.stderr
 
 
+@pytest.mark.slow
 def test_plot_writes_a_figure(work):
     pytest.importorskip("matplotlib")
     invoke("run", "cavity.kat", "-q")
@@ -409,6 +417,7 @@ def test_plot_without_matplotlib_says_how_to_install_it(work, monkeypatch):
     assert "needs matplotlib" in res.stderr and "pip install 'modesim[plot]'" in res.stderr
 
 
+@pytest.mark.slow
 def test_xarray_reads_a_run_with_named_dimensions(work):
     xr = pytest.importorskip("xarray")
     pytest.importorskip("h5netcdf")

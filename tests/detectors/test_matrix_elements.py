@@ -132,6 +132,7 @@ def ref_weighted(modes, wx, wy, weight, nphi=720, nr=240):
     return (f * w) @ f.T
 
 
+@pytest.mark.slow
 def test_pringle_at_45_degrees_is_sign_x2_minus_y2():
     """The angle=45 qpd pringle weight is exactly sign(x^2 - y^2) (astigmatic beam)."""
     modes = [(n - m, m) for n in range(13) for m in range(n + 1)]
@@ -141,6 +142,7 @@ def test_pringle_at_45_degrees_is_sign_x2_minus_y2():
     assert np.abs(k - ref).max() < TOL
 
 
+@pytest.mark.slow
 def test_qpd_output_weights():
     """pitch = sign(y'), yaw = sign(x'), pringle = -sign(x' y'), sum = 1 at angle 0."""
     modes = [(n - m, m) for n in range(11) for m in range(n + 1)]
@@ -330,6 +332,7 @@ def _finesse_modes(maxtem):
     return [(n - m, m) for n in range(maxtem + 1) for m in range(n + 1)]
 
 
+@pytest.mark.slow
 @pytest.mark.finesse
 def test_split_matrices_equal_finesse_pdtype_tables():
     """FINESSE 3's XSPLIT/YSPLIT tables (orders to 40) are our sign(x)/sign(y) matrices."""

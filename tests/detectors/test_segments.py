@@ -123,6 +123,7 @@ def ref_quadrant1(modes, wx, wy, angle, gap, radius, n=300):
 # ----------------------------------------------------------------------------- 1-D overlaps
 # quad is asked for 1e-14 and says it may not reach it (a roundoff warning); the
 # assertion below checks the agreement that matters.
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")
 @pytest.mark.parametrize("c", [-2.3, -0.4, 0.0, 0.9, 3.1])
 def test_halfline_overlaps_match_adaptive_quadrature(c):
@@ -221,6 +222,7 @@ def test_half_planes_add_to_identity_exactly_in_parity_blocks():
         (1.0, 2.5, 12.0, 0.5, 3.0),
     ],
 )
+@pytest.mark.slow
 def test_quadrants_match_detector_frame_quadrature_to_order_40(wx, wy, angle, gap, radius):
     """Every quadrant, astigmatic, rotated, with gap and active radius, modes to order 40."""
     for q in (1, 2, 3, 4):
@@ -241,6 +243,7 @@ def test_axis_aligned_quadrants_separable_path_agrees_with_cone_path(angle, gap)
         assert np.abs(exact - cone).max() < TOL
 
 
+@pytest.mark.slow
 def test_quadrants_add_to_identity_at_order_40():
     """Without gap and radius the four quadrants tile the plane: sum = identity."""
     modes = all_modes(40)
@@ -281,6 +284,7 @@ def rotation_in_hg_basis(modes, theta_deg):
     return (fr * ww) @ f.T
 
 
+@pytest.mark.slow
 def test_rotated_gapped_quadrants_are_the_basis_rotation_of_the_unrotated_ones():
     """Round beam: K(angle) = U K(0) U^T with U the rotation of the HG basis (mixes modes of
     equal order only), for quadrants with gap and active radius, modes to order 30."""
@@ -295,6 +299,7 @@ def test_rotated_gapped_quadrants_are_the_basis_rotation_of_the_unrotated_ones()
             assert np.abs(k - u @ k0 @ u.T).max() < TOL
 
 
+@pytest.mark.slow
 def test_quadrant_elements_match_scipy_dblquad():
     """A few elements by adaptive 2-D integration over the segment's own limits."""
     wx, wy, angle, gap, radius = 1.0, 1.5, 30.0, 0.2, 2.0
@@ -327,6 +332,7 @@ def test_quadrant_elements_match_scipy_dblquad():
     ("wx", "wy", "radius"),
     [(1.0, 1.0, 0.3), (1.0, 1.0, 1.2), (1.0, 2.0, 0.9), (2.4, 1.0, 2.5), (1.0, 1.3, 7.0)],
 )
+@pytest.mark.slow
 def test_disc_matches_polar_quadrature_to_order_40(wx, wy, radius):
     k = disc_matrix(HIGH, wx, wy, radius)
     ref = ref_polar(HIGH, wx, wy, 0.0, 360.0, 0.0, radius, nphi=400)
@@ -350,6 +356,7 @@ def test_ring_sectors_match_polar_quadrature_to_order_40(wx, wy, phi1, phi2, r_i
     assert np.array_equal(k, k.T)
 
 
+@pytest.mark.slow
 def test_wedge_with_off_axis_apex_matches_detector_frame_quadrature():
     """A wedge whose apex is off the beam axis, clipped by the active disc: reference in polar
     coordinates about the apex (distance to the circle along each direction)."""
@@ -393,6 +400,7 @@ def test_large_disc_tends_to_identity():
 
 
 # ----------------------------------------------------------------------------- curvature
+@pytest.mark.slow
 def test_curvature_phase_cancels_beat_matrix_depends_on_w_only():
     """K from the complex modes u_n(x; q) with finite, different Rx and Ry (hg_2d) equals the
     real K of (wx, wy): the common phase exp(-ik(x^2/2Rx + y^2/2Ry)) cancels in conj(u_i) u_j."""

@@ -13,7 +13,7 @@ from modesim.elements.registry import command_spec, element_spec
 finesse = pytest.importorskip("finesse")
 # A directory tests/vs_finesse on sys.path can pose as the package: require the real one.
 pytest.importorskip("finesse.components")
-pytestmark = pytest.mark.finesse
+pytestmark = [pytest.mark.finesse, pytest.mark.slow]
 
 #: modesim name -> (FINESSE class path, FINESSE parameters modesim leaves out).
 CLASSES = {

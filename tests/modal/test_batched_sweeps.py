@@ -57,6 +57,7 @@ CASES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_batched_points_equal_fresh_solves(case):
     text, maxtem, columns = CASES[case]

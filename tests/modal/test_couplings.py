@@ -79,6 +79,7 @@ def test_k_1d_equals_the_overlap_integral(case, nmax):
     np.testing.assert_allclose(kmat, ref, rtol=0, atol=1e-10)
 
 
+@pytest.mark.slow
 def test_k_2d_equals_the_2d_overlap_integral_for_an_astigmatic_beam():
     qx1, qx2 = q_of(0.9e-3, 0.2), q_of(1.1e-3, -0.3)
     qy1, qy2 = q_of(1.3e-3, 0.5), q_of(1.0e-3, 0.1)
@@ -398,6 +399,7 @@ q_params = st.builds(
     tilt=st.floats(-1.5, 1.5, allow_nan=False),
     shift=st.floats(-1.5, 1.5, allow_nan=False),
 )
+@pytest.mark.slow
 def test_properties_of_random_couplings(q1, q2, tilt, shift):
     # tilt and shift in units of the q1 beam's divergence angle and radius
     w1, _ = beam_size(q1, LAMBDA)

@@ -161,6 +161,7 @@ def test_two_separate_cycles_are_both_reported_and_the_rest_is_ordered():
     assert order == ("c", "f")
 
 
+@pytest.mark.slow
 def test_long_chains_do_not_hit_the_recursion_limit():
     n = 20_000
     deps = {f"k{i}": [f"k{i + 1}"] if i + 1 < n else [] for i in range(n)}
@@ -184,6 +185,7 @@ def _combine(children):
     return st.one_of(binary, unary)
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(st.recursive(_numbers, _combine, max_leaves=12))
 def test_arithmetic_agrees_with_python_semantics(text):

@@ -13,7 +13,7 @@ from modesim.api import parse
 finesse = pytest.importorskip("finesse")
 # A directory tests/vs_finesse on sys.path can pose as the package: require the real one.
 pytest.importorskip("finesse.components")
-pytestmark = pytest.mark.finesse
+pytestmark = [pytest.mark.finesse, pytest.mark.slow]
 
 LAYOUTS = {
     "fabry-perot": """

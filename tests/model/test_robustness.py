@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -21,6 +22,7 @@ WORDS = [
 ]  # fmt: skip
 
 
+@pytest.mark.slow
 @settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(st.sampled_from(WORDS), max_size=40).map("".join))
 def test_random_text_never_raises_anything_but_modesim_error(text):
@@ -34,6 +36,7 @@ def test_random_text_never_raises_anything_but_modesim_error(text):
 PREFIX = "l l1\nm m1 R=0.9 T=0.1\nm m2 R=0.9 T=0.1\ns s1 l1.p1 m1.p1 L=1\nvar x 2\n"
 
 
+@pytest.mark.slow
 @settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(st.sampled_from(WORDS), max_size=14).map("".join))
 def test_random_statements_after_a_valid_layout(text):

@@ -104,6 +104,7 @@ def signals(maxtem=4, **overrides):
 @pytest.mark.parametrize(
     ("size", "location"), [(0.2, 0.0), (-0.15, 0.1), (0.0, 0.25), (0.0, -0.25), (1e-3, -1e-3)]
 )
+@pytest.mark.slow
 def test_error_signals_equal_the_closed_form_cavity_reflection(maxtem, size, location):
     """1e-15 W absolute: 1e-14 of the 0.12 W on each pair (the cavity's finesse of 619
     amplifies the solver's rounding to ~1e-16 W)."""
@@ -139,6 +140,7 @@ def sensing_matrix(h=1e-4):
     return derivative("waist_size"), derivative("waist_location")
 
 
+@pytest.mark.slow
 def test_each_pair_senses_one_degree_of_freedom():
     """The 45-deg diodes respond to the waist size, the 0-deg ones to the waist location;
     to first order the pair's response vectors are exactly orthogonal and equally long

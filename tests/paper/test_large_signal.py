@@ -74,6 +74,7 @@ def closed_form(waist_size, waist_location, locked, maxtem):
 @pytest.mark.parametrize(
     ("size", "location"), [(0.4, 0.0), (-0.4, 0.0), (0.0, 0.5), (0.0, -0.5), (0.25, -0.3)]
 )
+@pytest.mark.slow
 def test_signals_equal_the_matrix_element_sums(maxtem, locked, size, location):
     r = run(maxtem, waist_size=size, waist_location=location, locked=locked)
     expected = closed_form(size, location, locked, maxtem)
@@ -91,6 +92,7 @@ def slope(name, variable, locked, h=1e-4):
     return (8 * (f(h) - f(-h)) - (f(2 * h) - f(-2 * h))) / (12 * h)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("locked", [1, 0])
 @pytest.mark.parametrize("diode", ["BPDr", "BPDp", "QPD"])
 def test_small_signal_slopes_follow_eq_I(diode, locked):
@@ -114,6 +116,7 @@ def test_unlocked_bpd_location_gain_is_minus_one():
     assert slope("BPDr0.mm", "waist_location", 0) == pytest.approx(1.0, abs=1e-10)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("size", "location"), [(0.4, 0.0), (-0.4, 0.0), (0.0, 0.5)])
 def test_convergence_with_maxtem(size, location):
     """|I(N) - I(30)| is bounded by what the modes beyond N (and 30) can carry: a diode

@@ -128,6 +128,7 @@ def test_nothing_changes_at_higher_maxtem():
         assert np.all(np.abs(np.asarray(high[name]) - np.asarray(value)) < TOL), name
 
 
+@pytest.mark.slow
 def test_beam_size_and_gouy_phase_along_the_converter():
     """Fig. ModeConverterGouyPhaseAccumulation: per axis, between the lenses."""
     zr_focus = (D / 2) * math.tan(math.pi / 8)  # Rayleigh range of the focused x beam

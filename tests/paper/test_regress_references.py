@@ -22,6 +22,7 @@ def regress(*args):
     return CliRunner().invoke(main, ["regress", *map(str, args)])
 
 
+@pytest.mark.slow
 @pytest.mark.slow  # reruns the references: several seconds
 def test_every_reference_passes():
     r = regress(REFERENCE)
@@ -43,6 +44,7 @@ def test_every_paper_layout_and_config_has_a_reference():
         assert ref.expected.is_file(), f"{ref.name}: expected result missing"
 
 
+@pytest.mark.slow
 @pytest.mark.slow  # reruns the references: several seconds
 def test_a_tampered_reference_fails(tmp_path):
     shutil.copytree(PAPER, tmp_path / "paper")
@@ -62,6 +64,7 @@ def test_a_tampered_reference_fails(tmp_path):
     assert r.output.splitlines()[-1].startswith("FAIL: 1 of ")
 
 
+@pytest.mark.slow
 @pytest.mark.slow  # reruns the references: several seconds
 def test_update_restores_a_tampered_reference(tmp_path):
     shutil.copytree(PAPER, tmp_path / "paper")

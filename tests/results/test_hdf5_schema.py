@@ -144,6 +144,7 @@ def test_trace_is_scalar_where_constant_and_grid_shaped_where_it_changes(tmp_pat
         assert etm.dims[0][0] == f["axes/ETM.phi"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("with_state", [False, True])
 def test_round_trip_is_lossless(tmp_path, with_state):
     original = sweep_result(with_state)
@@ -175,6 +176,7 @@ def test_single_point_outputs_are_scalars(tmp_path):
     assert back.shape == () and back["P"][()] == 0.25
 
 
+@pytest.mark.slow
 def test_xarray_reads_named_dimensions_with_coordinates(tmp_path):
     xr = pytest.importorskip("xarray")
     pytest.importorskip("h5netcdf")

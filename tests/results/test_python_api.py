@@ -14,6 +14,7 @@ from modesim.errors import ModesimError
 LAYOUT = Path(__file__).resolve().parents[2] / "configs" / "sweeps" / "fabry_perot_readout.kat"
 
 
+@pytest.mark.slow
 def test_run_write_and_read_back(tmp_path):
     model = modesim.load(LAYOUT)
     result = model.run(maxtem=2, overrides={"ITM.Rc": -2.4})
@@ -31,6 +32,7 @@ def test_run_write_and_read_back(tmp_path):
     assert again.meta == result.meta
 
 
+@pytest.mark.slow
 def test_progress_callback_sees_every_point():
     calls = []
     modesim.load(LAYOUT).run(maxtem=0, progress=lambda done, total: calls.append((done, total)))

@@ -71,6 +71,7 @@ def test_two_d_outputs_are_images_with_colour_bars():
     assert len(colour_bars) == 2 and colour_bars[0].get_ylabel() == "P_refl [W]"
 
 
+@pytest.mark.slow
 def test_figure_is_written_as_png(tmp_path):
     fig = plot_result(line_result())
     path = tmp_path / "fig.png"

@@ -27,6 +27,7 @@ def test_example_config_plans_against_its_layout(path):
     assert all(a.units for a in job.grid.axes), "every example axis has units"
 
 
+@pytest.mark.slow
 def test_zipped_waist_example_runs_to_its_documented_shape():
     job = plan_job(load_config(SWEEPS / "waist_location.toml"), command="test")
     result = evaluate(job)

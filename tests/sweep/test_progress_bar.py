@@ -10,6 +10,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
+
 from modesim.sweep.progress import ProgressBar, format_duration
 
 HERE = Path(__file__).resolve().parent
@@ -109,6 +111,7 @@ def _run_script(tmp_path: Path, use_pty: bool, on_terminal=None) -> str:
     return text
 
 
+@pytest.mark.slow
 def test_bar_appears_on_a_terminal(tmp_path, on_terminal):
     text = _run_script(tmp_path, use_pty=True, on_terminal=on_terminal)
     assert "\rsweep [" in text
@@ -116,5 +119,6 @@ def test_bar_appears_on_a_terminal(tmp_path, on_terminal):
     assert "20/20 100%" in text
 
 
+@pytest.mark.slow
 def test_bar_stays_out_of_pipes(tmp_path):
     assert _run_script(tmp_path, use_pty=False) == ""

@@ -76,6 +76,7 @@ def test_progress_reports_every_chunk():
     assert calls == [(0, 20), (6, 20), (12, 20), (18, 20), (20, 20)]
 
 
+@pytest.mark.slow
 def test_checkpoints_are_complete_valid_files(tmp_path):
     out = tmp_path / "sweep.h5"
     seen = []
@@ -109,6 +110,7 @@ def test_failure_mid_sweep_saves_the_finished_chunks(tmp_path):
     assert back.sweep.done.reshape(-1)[:8].all()
 
 
+@pytest.mark.slow
 def test_resume_computes_only_missing_points_and_matches_uninterrupted(tmp_path):
     log = tmp_path / "points.jsonl"
     reference = evaluate(make_job(standard_axes(), chunk_size=4))
@@ -134,6 +136,7 @@ def test_resume_computes_only_missing_points_and_matches_uninterrupted(tmp_path)
             np.testing.assert_array_equal(back.trace[node][plane], reference.trace[node][plane])
 
 
+@pytest.mark.slow
 def test_existing_file_is_neither_overwritten_nor_resumed_without_asking(tmp_path):
     out = tmp_path / "sweep.h5"
     run_job(make_job(standard_axes()), out)
@@ -161,6 +164,7 @@ def test_resume_refuses_a_file_from_another_sweep(tmp_path):
         run_job(make_job(standard_axes(), chunk_size=5), out, resume=True)
 
 
+@pytest.mark.slow
 def test_two_worker_processes_give_the_same_bits_as_one():
     job = make_job(standard_axes(), chunk_size=3)
     one = evaluate(job, InProcessExecutor())
@@ -172,6 +176,7 @@ def test_two_worker_processes_give_the_same_bits_as_one():
             assert one.trace[node][plane].tobytes() == two.trace[node][plane].tobytes()
 
 
+@pytest.mark.slow
 def test_worker_errors_come_back_as_errors():
     job = make_job(standard_axes())
     from dataclasses import replace

@@ -120,6 +120,7 @@ def _resume_and_compare(tmp_path: Path, out: Path) -> None:
             assert final.trace[node][plane].tobytes() == reference.trace[node][plane].tobytes()
 
 
+@pytest.mark.slow
 def test_kill_9_leaves_a_valid_file_that_resumes_to_the_uninterrupted_numbers(tmp_path):
     proc, out = _start(tmp_path)
     _wait_for_points(proc, out, 3)
@@ -133,6 +134,7 @@ def test_kill_9_leaves_a_valid_file_that_resumes_to_the_uninterrupted_numbers(tm
     "sig, code, workers",
     [(signal.SIGTERM, 143, 1), (signal.SIGINT, 130, 1), (signal.SIGINT, 130, 2)],
 )
+@pytest.mark.slow
 def test_sigterm_and_ctrl_c_save_progress_and_exit_with_the_signal_status(
     tmp_path, sig, code, workers
 ):
@@ -146,6 +148,7 @@ def test_sigterm_and_ctrl_c_save_progress_and_exit_with_the_signal_status(
     _resume_and_compare(tmp_path, out)
 
 
+@pytest.mark.slow
 def test_killing_a_sweep_with_workers_stops_the_workers_too(tmp_path):
     proc, out = _start(tmp_path, workers=2)
     _wait_for_points(proc, out, 3)

@@ -260,11 +260,13 @@ def assert_outputs_match(
 
 # ---------------------------------------------------------------------- fixtures
 def pytest_collection_modifyitems(config, items):
-    """Mark every test collected from this directory ``finesse``."""
+    """Mark every test collected from this directory ``finesse`` and ``slow`` (the
+    cross-checks run in the full suite, not in the fast loop)."""
     here = Path(__file__).parent
     for item in items:
         if here in Path(str(item.fspath)).parents:
             item.add_marker(pytest.mark.finesse)
+            item.add_marker(pytest.mark.slow)
 
 
 @pytest.fixture(scope="session")

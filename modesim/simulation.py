@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Hashable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -379,11 +379,7 @@ class Simulation:
             a = amps[:, np.maximum(idx, 0), :]
             a[:, idx < 0, :] = 0.0
             at_node[node] = a
-        records = [
-            replace(first, amps={node: a[i] for node, a in at_node.items()})
-            for i in range(len(points))
-        ]
-        out = self.detectors.finish(records)
+        out = self.detectors.finish_stacked(first, at_node)
         for node in self.trace_nodes:
             q = (np.nan + 0j, np.nan + 0j)
             if pre.trace is not None:

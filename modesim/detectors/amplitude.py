@@ -63,6 +63,18 @@ def _component(sample: tuple[Detector, np.ndarray, np.ndarray], fields: Mapping)
     return a
 
 
+def _stacked_component(sample: Any, stacked: Mapping[str, np.ndarray]) -> np.ndarray:
+    """(P, N): :func:`_component` for points whose fields are stacked (node -> (P, F, N))."""
+    det, offsets, modes = sample
+    assert det.node is not None
+    a = stacked[det.node]
+    fi = frequency_index(offsets, float(det.params["f"]))
+    if fi is None:
+        return np.zeros((a.shape[0], len(modes)), complex)
+    out: np.ndarray = a[:, fi, :]
+    return out
+
+
 def _node(det: Detector) -> tuple[str, ...]:
     return () if det.node is None else (det.node,)
 
@@ -106,6 +118,26 @@ class AmplitudeDetector(PointwiseDetector):
         modes = np.asarray(modes)
         return a[int(np.flatnonzero((modes[:, 0] == key[0]) & (modes[:, 1] == key[1]))[0])]
 
+    def finish_stacked(
+        self,
+        det: Detector,
+        sample: Any,
+        stacked: Mapping[str, np.ndarray],
+        out: Mapping[str, np.ndarray],
+    ) -> None:
+        _, _, modes = sample
+        a = _stacked_component(sample, stacked)
+        key = _mode(det)
+        if key is None:
+            total = np.sum(a, axis=1)
+            out[det.name][:] = np.sqrt(np.sum(np.abs(a) ** 2, axis=1)) * np.exp(
+                1j * np.angle(total)
+            )
+            return
+        modes = np.asarray(modes)
+        column = int(np.flatnonzero((modes[:, 0] == key[0]) & (modes[:, 1] == key[1]))[0])
+        out[det.name][:] = a[:, column]
+
 
 class FieldDetector(PointwiseDetector):
     """``fd``: the amplitudes (sqrt(W)) of every modelled mode, shape (N,)."""
@@ -125,6 +157,15 @@ class FieldDetector(PointwiseDetector):
 
     def value(self, sample: Any, fields: Mapping[str, np.ndarray]) -> Any:
         return _component(sample, fields)
+
+    def finish_stacked(
+        self,
+        det: Detector,
+        sample: Any,
+        stacked: Mapping[str, np.ndarray],
+        out: Mapping[str, np.ndarray],
+    ) -> None:
+        out[det.name][:] = _stacked_component(sample, stacked)
 
 
 AD_TYPE = AmplitudeDetector()

@@ -350,6 +350,20 @@ class DetectorType(abc.ABC):
         those points (per point: node -> (F, N) amplitudes, sqrt(W), at least at
         :meth:`field_nodes`, frequencies in the order of the point's offsets)."""
 
+    def finish_stacked(
+        self,
+        det: Detector,
+        sample: Any,
+        stacked: Mapping[str, np.ndarray],
+        out: Mapping[str, np.ndarray],
+    ) -> None:
+        """:meth:`finish` for P points that share one ``sample`` (a sweep of amplitudes
+        only), their fields stacked: node -> (P, F, N). The default hands each point to
+        :meth:`finish`; a type whose evaluation is an array operation overrides it."""
+        n = len(next(iter(out.values())))
+        per_point = [{node: a[i] for node, a in stacked.items()} for i in range(n)]
+        self.finish(det, [sample] * n, per_point, out)
+
 
 class PointwiseDetector(DetectorType, abstract=True):
     """A detector with one output, named after it, evaluated point by point

@@ -114,6 +114,18 @@ class DetectorSet:
             self._types[name].finish(det, samples, [rec.amps for rec in records], mine)
         return out
 
+    def finish_stacked(
+        self, record: PointRecord, stacked: Mapping[str, np.ndarray]
+    ) -> dict[str, np.ndarray]:
+        """:meth:`finish` for P points that share ``record``'s samples (they differ only in
+        their fields, stacked: node -> (P, F, N) amplitudes)."""
+        n = len(next(iter(stacked.values()))) if stacked else 1
+        out = {spec.name: np.zeros((n, *spec.shape), dtype=spec.dtype) for spec in self.outputs}
+        for name, det in self.model.detectors.items():
+            mine = {spec.name: out[spec.name] for spec in self._outputs[name]}
+            self._types[name].finish_stacked(det, record.samples[name], stacked, mine)
+        return out
+
     def evaluate(self, st: SolvedPoint) -> dict[str, Any]:
         """Every output value at the solved point ``st``."""
         values = self.finish([self.collect(st)])

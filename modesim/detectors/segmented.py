@@ -582,23 +582,43 @@ class Photodiode(DetectorType, abstract=True):
                 key += (s.geometry, s.beam, s.lambda0)
             groups.setdefault(key, []).append(i)
         for idx in groups.values():
-            first = samples[idx[0]]
             amps = np.stack([fields[i][samples[i].node] for i in idx])  # (P, F, N)
-            if first.geometry is None:
-                values = photodiode_output(amps, first.offsets, None, first.demod)  # (P,)
-                for name, _ in self.channels(det, None):
-                    out[name][idx] = values
-                continue
-            assert first.beam is not None  # collected with the geometry
-            qx, qy, nr = first.beam
-            bm = beat_matrices_for_beam(first.geometry, qx, qy, first.lambda0, first.modes, nr)
-            # Per segment first (S of them), then the fixed output combinations.
-            ka = np.einsum("sij,pfj->psfi", bm.segments, amps)
-            g_seg = np.einsum("pki,psli->pskl", amps.conj(), ka)
-            g_out = np.einsum("os,pskl->pokl", bm.weights, g_seg)
-            values = output_from_gram(g_out, first.offsets, first.demod)  # (P, O)
-            for name, row in self.channels(det, detector_layout(first.geometry)):
-                out[name][idx] = values[:, row]
+            self._evaluate(det, samples[idx[0]], amps, out, idx)
+
+    def finish_stacked(
+        self,
+        det: Detector,
+        sample: PhotodiodeSample,
+        stacked: Mapping[str, np.ndarray],
+        out: Mapping[str, np.ndarray],
+    ) -> None:
+        self._evaluate(det, sample, stacked[sample.node], out, slice(None))
+
+    def _evaluate(
+        self,
+        det: Detector,
+        first: PhotodiodeSample,
+        amps: np.ndarray,
+        out: Mapping[str, np.ndarray],
+        idx: Any,
+    ) -> None:
+        """The outputs at the points ``idx`` that share the sample ``first``, from their
+        fields at the diode's node, amps (P, F, N)."""
+        if first.geometry is None:
+            values = photodiode_output(amps, first.offsets, None, first.demod)  # (P,)
+            for name, _ in self.channels(det, None):
+                out[name][idx] = values
+            return
+        assert first.beam is not None  # collected with the geometry
+        qx, qy, nr = first.beam
+        bm = beat_matrices_for_beam(first.geometry, qx, qy, first.lambda0, first.modes, nr)
+        # Per segment first (S of them), then the fixed output combinations.
+        ka = np.einsum("sij,pfj->psfi", bm.segments, amps)
+        g_seg = np.einsum("pki,psli->pskl", amps.conj(), ka)
+        g_out = np.einsum("os,pskl->pokl", bm.weights, g_seg)
+        values = output_from_gram(g_out, first.offsets, first.demod)  # (P, O)
+        for name, row in self.channels(det, detector_layout(first.geometry)):
+            out[name][idx] = values[:, row]
 
 
 class SegmentedPhotodiode(Photodiode, abstract=True):

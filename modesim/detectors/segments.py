@@ -77,7 +77,6 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.special import erfc
 
 from modesim.optics.hermite import hermite_functions
 
@@ -120,6 +119,9 @@ def _values_and_slopes(nmax: int, c: np.ndarray) -> tuple[np.ndarray, np.ndarray
 def _diagonal(nmax: int, c: np.ndarray, f: np.ndarray) -> np.ndarray:
     """G(c)[n, n] = erfc(c)/2 + sum_{k<n} phi_k(c) phi_{k+1}(c) / sqrt(2(k+1)), (points, n)."""
     out = np.empty_like(f)
+    # Imported here: scipy.special is heavy, and only segmented diodes need it.
+    from scipy.special import erfc
+
     out[:, 0] = 0.5 * erfc(np.clip(c, -_BIG, _BIG))
     steps = f[:, :-1] * f[:, 1:] / np.sqrt(2.0 * np.arange(1, nmax + 1))
     out[:, 1:] = out[:, :1] + np.cumsum(steps, axis=1)

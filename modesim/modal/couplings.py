@@ -81,7 +81,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.special import roots_hermite
 
 from modesim.optics.hermite import beam_size, hermite_functions
 
@@ -194,6 +193,10 @@ def _gauss_hermite(npts: int) -> tuple[np.ndarray, np.ndarray]:
     overflow of exp(y_i^2). sum_i lam_i f(y_i) phi_n(y_i) phi_m(y_i) is exact for polynomial f
     with deg f + n + m <= 2 npts - 1. Arrays are read-only (shared by the cache).
     """
+    # Imported here: scipy.special is heavy, and a layout without a mode coupling never
+    # gets here.
+    from scipy.special import roots_hermite
+
     nodes, _ = roots_hermite(npts)
     phi = hermite_functions(npts - 1, nodes)
     lam = 1.0 / np.einsum("ki,ki->i", phi, phi)

@@ -33,7 +33,7 @@ LAYOUTS = Path(__file__).parent / "layouts"
 
 #: name -> (short, long) number of xaxis steps
 WORKLOADS = {
-    "plane_wave_fp_pdh": (200, 2000),
+    "plane_wave_fp_pdh": (200, 20000),
     "prfpmi_maxtem4": (20, 200),
     "misaligned_cavity_maxtem10": (20, 200),
     "mismatched_cavity_maxtem20": (4, 20),

@@ -116,9 +116,15 @@ def point_values(
 
 
 def solve_scalar_sweep(
-    sim: Simulation, pre: Prepared, plan: ScalarSweep, values: Mapping[str, np.ndarray]
+    sim: Simulation,
+    pre: Prepared,
+    plan: ScalarSweep,
+    values: Mapping[str, np.ndarray],
+    cache: dict[Any, Any] | None = None,
 ) -> np.ndarray:
-    """The amplitudes (P, n_reachable, N) of every point of the chunk."""
+    """The amplitudes (P, n_reachable, N) of every point of the chunk, ``pre`` the
+    prepared reference point (any point of the sweep) and ``cache`` what
+    :func:`~modesim.modal.batch.solve_batch` keeps for it."""
     P = len(next(iter(values.values())))
     model = pre.model
     f0 = C_LIGHT / model.lambda0
@@ -148,4 +154,6 @@ def solve_scalar_sweep(
             s = ctype.amplitude(batch_params, e.coupling, pre.offsets, f0, nr)
             scalars[ei] = np.broadcast_to(s, (P, len(pre.offsets)))
     factors = {li: np.asarray(c) for li, c in pre.factors.items()}
-    return solve_batch(pre.structure, pre.operators, scalars, factors, sources, len(sim.modes), P)
+    return solve_batch(
+        pre.structure, pre.operators, scalars, factors, sources, len(sim.modes), P, cache
+    )

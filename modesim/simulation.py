@@ -110,6 +110,7 @@ class Simulation:
         self._serial = 0
         self._fields_cache: tuple[tuple, Fields] | None = None
         self._factor_cache: ByteLRU[BlockSolver] = ByteLRU(FACTOR_CACHE_BYTES)
+        self._scalar_reference: tuple[Any, Prepared, dict[Any, Any]] | None = None
         #: How often each stage actually ran (traces, operators, solves, block
         #: factorisations): what the caches saved is visible here.
         self.stats: dict[str, int] = {"traces": 0, "operators": 0, "solves": 0, "factorisations": 0}
@@ -357,8 +358,13 @@ class Simulation:
         values = point_values(program, plan, points)
         if values is None:
             return None
-        pre = self.prepare(points[0])
-        amps = solve_scalar_sweep(self, pre, plan, values)
+        # The chunks of one sweep share the reference point (the first chunk's first
+        # point) and what depends on it alone: factorisations and Schur forms.
+        ref = self._scalar_reference
+        if ref is None or ref[0] != plan:
+            ref = self._scalar_reference = (plan, self.prepare(points[0]), {})
+        _, pre, cache = ref
+        amps = solve_scalar_sweep(self, pre, plan, values, cache)
         self.stats["solves"] += 1
         st = PointState(
             pre.model,

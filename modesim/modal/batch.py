@@ -33,6 +33,7 @@ Memory: the batched systems are processed in slices whose matrices take at most
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -84,6 +85,17 @@ class _Batch:
             c = c * _as_batch(self.factors[se.link], self.P)
         return c
 
+    def reference(self, se: StateEdge) -> complex:
+        """The coefficient of ``se`` in ``operators`` (the reference point)."""
+        c = complex(self.operators[se.edge].scalar[se.f_src])
+        if se.link >= 0:
+            c *= complex(np.asarray(self.factors[se.link]).reshape(-1)[0])
+        return c
+
+    def varies(self, se: StateEdge) -> bool:
+        """Whether the coefficient of ``se`` differs between the points."""
+        return se.edge in self.scalars
+
     def base(self, edge: int, a: np.ndarray) -> np.ndarray:
         """D (d a) of network edge ``edge`` for amplitudes ``a`` of shape (P, N)."""
         op = self.operators[edge]
@@ -109,6 +121,7 @@ def solve_batch(
     source_vectors: Mapping[str, np.ndarray],
     n_modes: int,
     n_points: int,
+    cache: dict[Any, Any] | None = None,
 ) -> np.ndarray:
     """Amplitudes (P, n_reachable, N) of every reachable state at ``n_points`` points.
 
@@ -116,8 +129,11 @@ def solve_batch(
     are shared by all points); ``scalars[e]`` the (P, F) scalar amplitudes of the edges
     whose scalars differ between points (the others keep ``operators[e].scalar``);
     ``modulator_factors[link]`` a number or a (P,) array; ``source_vectors[laser]`` an
-    (N,) or (P, N) array.
+    (N,) or (P, N) array. ``cache`` keeps what depends only on ``operators`` (block
+    factorisations, Schur forms): pass the same dict with the same operators, e.g. for
+    every chunk of one sweep.
     """
+    cache = {} if cache is None else cache
     P = n_points
     batch = _Batch(structure, operators, scalars, modulator_factors, P)
     row = structure.row
@@ -145,9 +161,9 @@ def solve_batch(
         else:
             cycle = _cycle(block, edges, local)
             if cycle is not None:
-                x = _round_trip(cycle, local, batch, rhs, n_modes)
+                x = _round_trip(cycle, local, batch, rhs, n_modes, cache)
             else:
-                x = _low_rank(block, local, batch, rhs, n_modes)
+                x = _low_rank(block, local, batch, rhs, n_modes, cache)
         for s, i in local.items():
             values[:, row[s]] = x[:, i]
     return values
@@ -207,16 +223,24 @@ def _cycle(block: Block, edges: Sequence[StateEdge], local: Mapping[int, int]) -
     return order if s == start else None
 
 
-def solve_scaled(m0: np.ndarray, c: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """x_p = (I - c_p M0)^{-1} y_p for every point p: M0 (N, N) fixed, c (P,), y (P, N).
-
-    The complex Schur form M0 = Q T Q^H (Q unitary, T upper triangular; backward
-    stable) is computed once; each point is then a triangular solve of
-    (I - c_p T) s = Q^H y_p, done for all points together row by row (O(N^2) per
-    point), and x_p = Q s."""
+def schur_form(m0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(T, Q) with M0 = Q T Q^H, Q unitary and T upper triangular (complex Schur)."""
     from scipy.linalg import schur
 
     t, q = schur(m0.astype(complex), output="complex")
+    return t, q
+
+
+def solve_scaled(
+    m0: np.ndarray, c: np.ndarray, y: np.ndarray, form: tuple[np.ndarray, np.ndarray] | None = None
+) -> np.ndarray:
+    """x_p = (I - c_p M0)^{-1} y_p for every point p: M0 (N, N) fixed, c (P,), y (P, N).
+
+    The complex Schur form M0 = Q T Q^H (Q unitary, T upper triangular; backward
+    stable; ``form`` if already computed) is computed once; each point is then a
+    triangular solve of (I - c_p T) s = Q^H y_p, done for all points together row by
+    row (O(N^2) per point), and x_p = Q s."""
+    t, q = schur_form(m0) if form is None else form
     b = (y @ q.conj()).T  # (N, P): Q^H y_p as columns
     n = t.shape[0]
     s = np.zeros_like(b)
@@ -227,17 +251,27 @@ def solve_scaled(m0: np.ndarray, c: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def _round_trip(
-    cycle: list[int], local: Mapping[int, int], batch: _Batch, rhs: np.ndarray, n_modes: int
+    cycle: list[int],
+    local: Mapping[int, int],
+    batch: _Batch,
+    rhs: np.ndarray,
+    n_modes: int,
+    cache: dict[Any, Any],
 ) -> np.ndarray:
     """Solve a single-cycle block through its round trip at its first state."""
     P = rhs.shape[0]
     edges = batch.edges
     ses = [edges[k] for k in cycle]
-    mats = [batch.matrix(se.edge, n_modes) for se in ses]
+    key = ("round trip", tuple(cycle))
+    hit = cache.get(key)
+    if hit is None:
+        mats = [batch.matrix(se.edge, n_modes) for se in ses]
+        m0 = np.eye(n_modes, dtype=complex)
+        for b in mats:
+            m0 = b @ m0
+        hit = cache[key] = (mats, m0, schur_form(m0))
+    mats, m0, form = hit
     coef = [np.broadcast_to(batch.coefficient(se), (P,)) for se in ses]
-    m0 = np.eye(n_modes, dtype=complex)
-    for b in mats:
-        m0 = b @ m0
     c_total = np.ones(P, dtype=complex)
     for c in coef:
         c_total = c_total * c
@@ -248,7 +282,7 @@ def _round_trip(
     for i in range(1, len(ses)):
         v = coef[i - 1][:, None] * (v @ mats[i - 1].T) + b_at[i]
     y = coef[-1][:, None] * (v @ mats[-1].T) + b_at[0]
-    a0 = solve_scaled(m0, c_total, y)
+    a0 = solve_scaled(m0, c_total, y, form)
     x = np.empty_like(rhs)
     x[:, local[states[0]]] = a0
     a = a0
@@ -259,61 +293,77 @@ def _round_trip(
 
 
 def _low_rank(
-    block: Block, local: Mapping[int, int], batch: _Batch, rhs: np.ndarray, n_modes: int
+    block: Block,
+    local: Mapping[int, int],
+    batch: _Batch,
+    rhs: np.ndarray,
+    n_modes: int,
+    cache: dict[Any, Any],
 ) -> np.ndarray:
-    """Several coupled loops with a dense coupling inside: the system of the first point,
-    A = I - B(0), factorised once by a sparse LU over (state, mode), and each point's
-    change of the varying edges' scalars as a low-rank update (Woodbury):
+    """Several coupled loops with a dense coupling inside: the system of the reference
+    point (the coefficients of ``operators``), A = I - B(ref), factorised once by a sparse
+    LU over (state, mode), and each point's change of the varying edges' scalars as a
+    low-rank update of it (Woodbury):
 
-        I - B(p) = A - U D(p) V,   D(p) = diag(c_e(p) - c_e(0)) over the k varying edges,
+        I - B(p) = A - U D(p) V,   D(p) = diag(c_e(p) - c_e(ref)) over the k varying edges,
         x_p = z_p + H D(p) t_p,    z_p = A^-1 r_p,  H = A^-1 U,  (I - G D(p)) t_p = V z_p,
 
     with U the varying edges' matrices placed at their target states, V the selection of
     their source states and G = V H (kN x kN). One varying edge: D(p) = d_p I and the
-    small systems are solved through G's Schur form (:func:`solve_scaled`)."""
+    small systems are solved through G's Schur form (:func:`solve_scaled`). Everything
+    but z, D and t depends on the reference alone and is kept in ``cache``."""
     n = len(local)
     P = rhs.shape[0]
     N = n_modes
     edges = batch.edges
-    parts = []
-    varying = []
-    for k in block.inner:
-        se = edges[k]
-        m = batch.matrix(se.edge, N)
-        c = batch.coefficient(se)
-        rr, cc = np.nonzero(m)
-        i, j = local[se.dst], local[se.src]
-        parts.append((i * N + rr, j * N + cc, -c[0] * m[rr, cc]))
-        if c.shape[0] > 1 and np.any(c != c[0]):
-            varying.append((i, j, m, c - c[0]))
-    diag = np.arange(n * N)
-    a = sp.csc_matrix(
-        (
-            np.concatenate([np.ones(n * N, dtype=complex), *(p[2] for p in parts)]),
-            (
-                np.concatenate([diag, *(p[0] for p in parts)]),
-                np.concatenate([diag, *(p[1] for p in parts)]),
-            ),
-        ),
-        shape=(n * N,) * 2,
-    )
-    lu = splu(a)
+    key = ("low rank", block.states)
+    hit = cache.get(key)
+    if hit is None:
+        rows, cols, vals = [np.arange(n * N)], [np.arange(n * N)], [np.ones(n * N, complex)]
+        varying = []
+        for k in block.inner:
+            se = edges[k]
+            m = batch.matrix(se.edge, N)
+            rr, cc = np.nonzero(m)
+            i, j = local[se.dst], local[se.src]
+            rows.append(i * N + rr)
+            cols.append(j * N + cc)
+            vals.append(-batch.reference(se) * m[rr, cc])
+            if batch.varies(se):
+                varying.append((k, i, j, m))
+        a = sp.csc_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(n * N,) * 2,
+        )
+        lu = splu(a)
+        extra = None
+        if varying:
+            u = np.zeros((n * N, len(varying) * N), dtype=complex)
+            for col, (_k, i, _j, m) in enumerate(varying):
+                u[i * N : (i + 1) * N, col * N : (col + 1) * N] = m
+            h = lu.solve(u)  # (nN, kN)
+            src_rows = np.concatenate([np.arange(j * N, (j + 1) * N) for _k, _i, j, _m in varying])
+            g = h[src_rows]  # (kN, kN)
+            form = schur_form(g) if len(varying) == 1 else None
+            extra = (tuple(k for k, *_ in varying), h, src_rows, g, form)
+        hit = cache[key] = (lu, extra)
+    lu, extra = hit
     z = lu.solve(np.ascontiguousarray(rhs.reshape(P, n * N).T))  # (nN, P)
-    if varying:
-        k = len(varying)
-        u = np.zeros((n * N, k * N), dtype=complex)
-        for col, (i, _j, m, _d) in enumerate(varying):
-            u[i * N : (i + 1) * N, col * N : (col + 1) * N] = m
-        h = lu.solve(u)  # (nN, kN)
-        src_rows = np.concatenate([np.arange(j * N, (j + 1) * N) for _i, j, _m, _d in varying])
-        g = h[src_rows]  # (kN, kN)
+    if extra is not None:
+        ks, h, src_rows, g, form = extra
+        deltas = np.stack(
+            [
+                np.broadcast_to(batch.coefficient(edges[k]) - batch.reference(edges[k]), (P,))
+                for k in ks
+            ],
+            axis=1,
+        )  # (P, k)
         w = z[src_rows].T  # (P, kN)
-        deltas = np.stack([np.broadcast_to(d, (P,)) for *_, d in varying], axis=1)  # (P, k)
-        if k == 1:
-            t = solve_scaled(g, deltas[:, 0], w)
+        if form is not None:
+            t = solve_scaled(g, deltas[:, 0], w, form)
         else:
             dfull = np.repeat(deltas, N, axis=1)  # (P, kN)
-            mats = np.eye(k * N, dtype=complex)[None] - g[None] * dfull[:, None, :]
+            mats = np.eye(len(ks) * N, dtype=complex)[None] - g[None] * dfull[:, None, :]
             t = np.linalg.solve(mats, w[..., None])[..., 0]
         z = z + h @ (np.repeat(deltas, N, axis=1) * t).T
-    return z.T.reshape(P, n, N)
+    return np.asarray(z.T.reshape(P, n, N))

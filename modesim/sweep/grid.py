@@ -85,6 +85,7 @@ class Grid:
 
 def default_chunk_size(n_points: int) -> int:
     """Points per chunk when none is asked for: about 20 chunks (for a progress bar
-    and for checkpoints), at least 8 points (vectorised evaluation across points
-    pays off), at most 512 (bounded memory per chunk)."""
-    return int(min(512, max(8, -(-n_points // 20))))
+    and for checkpoints), at least 64 points (a chunk that changes only amplitudes is
+    solved as one batch, whose set-up is paid once per chunk), at most 512 (bounded
+    memory per chunk)."""
+    return int(min(512, max(64, -(-n_points // 20))))

@@ -95,3 +95,19 @@ def test_a_geometry_sweep_is_solved_point_by_point():
     sim = Simulation(parse(text), maxtem=2)
     sim.compute([{"ETM.Rc": r} for r in (1.2, 1.3, 1.4)])
     assert sim.stats["solves"] == 3
+
+
+@pytest.mark.slow
+def test_later_chunks_reuse_the_first_chunks_reference_exactly():
+    """The chunks of one sweep share the reference point's factorisations: a second
+    chunk far from the first (other tunings) still equals fresh solves."""
+    text = _layout("prfpmi_maxtem4")
+    sim = Simulation(parse(text), maxtem=2)
+    sim.compute([{"EX.phi": v} for v in (0.0, 0.01)])
+    later = [{"EX.phi": v} for v in (3.0, -20.0, 90.0)]
+    out = sim.compute(later)
+    for i, p in enumerate(later):
+        ref = Simulation(parse(text), maxtem=2).evaluate(p)
+        scale = max(float(np.max(np.abs(v))) for v in ref.values())
+        for name, value in ref.items():
+            np.testing.assert_allclose(out[name][i], value, rtol=1e-12, atol=1e-15 * scale)

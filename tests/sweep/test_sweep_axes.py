@@ -109,8 +109,9 @@ def test_chunks_tile_the_grid_exactly_once(size, chunk):
 
 
 def test_default_chunk_size_is_bounded():
-    assert default_chunk_size(1) == 8
-    assert default_chunk_size(1000) == 50
+    assert default_chunk_size(1) == 64
+    assert default_chunk_size(1000) == 64
+    assert default_chunk_size(2000) == 100
     assert default_chunk_size(10**7) == 512
 
 

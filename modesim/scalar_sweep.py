@@ -34,7 +34,50 @@ from modesim.model.values import BadValue, coerce_value
 if TYPE_CHECKING:
     from modesim.simulation import Prepared, Simulation
 
-__all__ = ["ScalarSweep", "plan_scalar_sweep"]
+__all__ = ["PointColumns", "ScalarSweep", "plan_scalar_sweep"]
+
+
+class PointColumns(Sequence[Mapping[str, Any]]):
+    """The points of a chunk kept as columns (target -> (P,) values): a sequence of
+    mappings target -> value, one per point, made only when a point is asked for; the
+    batched path reads :attr:`columns` whole."""
+
+    def __init__(self, columns: Mapping[str, Sequence[Any]], n_points: int) -> None:
+        self.columns = dict(columns)
+        self._n = int(n_points)
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, Sequence) and not isinstance(other, str):
+            return len(other) == self._n and all(a == b for a, b in zip(self, other, strict=False))
+        return NotImplemented
+
+    __hash__ = None  # type: ignore[assignment]  # mutable-looking, like a list
+
+    def __repr__(self) -> str:
+        return f"PointColumns({self.columns!r}, {self._n})"
+
+    def __getitem__(self, i: Any) -> Any:
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(self._n))]
+        if not -self._n <= i < self._n:
+            raise IndexError(i)
+        return {k: v[i] for k, v in self.columns.items()}
+
+
+def _columns(
+    points: Sequence[Mapping[str, Any]],
+) -> tuple[tuple[str, ...], dict[str, list[Any]]] | None:
+    """(targets, target -> values over the points) when every point sets the same
+    targets, else None."""
+    if isinstance(points, PointColumns):
+        return tuple(points.columns), {k: list(v) for k, v in points.columns.items()}
+    targets = tuple(points[0])
+    if any(tuple(p) != targets for p in points):
+        return None
+    return targets, {t: [p[t] for p in points] for t in targets}
 
 
 @dataclass(frozen=True)
@@ -53,9 +96,10 @@ def plan_scalar_sweep(program: Any, points: Sequence[Mapping[str, Any]]) -> Scal
     """The plan of a chunk whose points change only amplitude parameters, or None."""
     if not isinstance(program, Program) or len(points) < 2:
         return None
-    targets = tuple(points[0])
-    if not targets or any(tuple(p) != targets for p in points):
+    cols = _columns(points)
+    if cols is None or not cols[0]:
         return None
+    targets = cols[0]
     keys = []
     for t in targets:
         key = program.slot_key(str(t))
@@ -89,11 +133,55 @@ def plan_scalar_sweep(program: Any, points: Sequence[Mapping[str, Any]]) -> Scal
     return ScalarSweep(targets, tuple(keys), derived, {k: tuple(v) for k, v in params.items()})
 
 
+#: A real value's range check as an array predicate (the declarations' DOMAINS).
+_DOMAIN_CHECKS = {
+    "positive": lambda v: v > 0,
+    "nonnegative": lambda v: v >= 0,
+    "nonzero": lambda v: v != 0,
+    "unit": lambda v: (v >= 0) & (v <= 1),
+    "atleast1": lambda v: v >= 1,
+}
+
+
+def _real_column(program: Program, key: str, raw: Sequence[Any]) -> np.ndarray | None:
+    """The values of a real parameter over the points as one array, when every one is a
+    finite real number inside the parameter's domain (None otherwise)."""
+    param = program.slots[key].param
+    if param is None or param.type != "real":
+        return None
+    try:
+        arr = np.asarray(raw)
+    except (TypeError, ValueError):
+        return None
+    # Integers and floats only (not booleans, complex numbers, strings or objects).
+    if arr.ndim != 1 or arr.dtype.kind not in "iuf":
+        return None
+    arr = arr.astype(float)
+    if not np.all(np.isfinite(arr)):
+        return None
+    check = _DOMAIN_CHECKS.get(param.domain) if param.domain else None
+    if check is not None and not np.all(check(arr)):
+        return None
+    return arr
+
+
 def point_values(
     program: Program, plan: ScalarSweep, points: Sequence[Mapping[str, Any]]
 ) -> dict[str, np.ndarray] | None:
     """Every varying slot's value at every point, shape (P,), checked as the builder
     checks them; None when a point fails (the point-by-point path then reports it)."""
+    if not plan.derived:
+        # The swept values themselves: checked as whole columns.
+        given = points.columns if isinstance(points, PointColumns) else None
+        columns = {}
+        for t, key in zip(plan.targets, plan.keys, strict=True):
+            raw = given[t] if given is not None else [p[t] for p in points]
+            col = _real_column(program, key, raw)
+            if col is None:
+                break
+            columns[key] = col
+        else:
+            return columns
     out: dict[str, list[Any]] = {k: [] for k in (*plan.keys, *plan.derived)}
     for p in points:
         local: dict[str, Any] = {}

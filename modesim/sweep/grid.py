@@ -9,11 +9,13 @@ in the same company (and gives the same bits).
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from modesim.results.axes import Axis
+from modesim.scalar_sweep import PointColumns
 
 
 @dataclass(frozen=True)
@@ -57,9 +59,10 @@ class Grid:
             return ()
         return np.unravel_index(flat, self.shape)
 
-    def points(self, start: int, stop: int) -> list[dict[str, float]]:
+    def points(self, start: int, stop: int) -> Sequence[Mapping[str, float]]:
         """The parameter values of points ``start .. stop - 1``, one mapping of
-        target -> value per point (``{}`` for the single point of no axes)."""
+        target -> value per point (``{}`` for the single point of no axes), kept as
+        columns (:class:`~modesim.scalar_sweep.PointColumns`)."""
         if not 0 <= start <= stop <= self.size:
             raise IndexError(f"points {start}..{stop} outside a grid of {self.size}")
         idx = self.indices(start, stop)
@@ -69,8 +72,7 @@ class Grid:
                 columns[m.param] = m.values[idx[i]].tolist()
         if not columns:
             return [{} for _ in range(stop - start)]
-        keys = list(columns)
-        return [dict(zip(keys, row, strict=True)) for row in zip(*columns.values(), strict=True)]
+        return PointColumns(columns, stop - start)
 
     def chunks(self, chunk_size: int) -> tuple[Chunk, ...]:
         """The grid cut into consecutive chunks of ``chunk_size`` points (the last

@@ -157,7 +157,11 @@ def solve_batch(
         if not block.inner:
             x = rhs
         elif not any(operators[edges[k].edge].dense is not None for k in block.inner):
-            x = _diagonal(block, local, batch, rhs, n_modes)
+            cycle = _cycle(block, edges, local)
+            if cycle is not None:
+                x = _round_trip_diagonal(cycle, local, batch, rhs, n_modes)
+            else:
+                x = _diagonal(block, local, batch, rhs, n_modes)
         else:
             cycle = _cycle(block, edges, local)
             if cycle is not None:
@@ -197,6 +201,39 @@ def _diagonal(
             mat[:, :, i, j] -= c[:, None] * diags[k][None, :]
         b = np.swapaxes(rhs[sl], 1, 2)[..., None]  # (m, N, n, 1)
         x[sl] = np.swapaxes(np.linalg.solve(mat, b)[..., 0], 1, 2)
+    return x
+
+
+def _round_trip_diagonal(
+    cycle: list[int], local: Mapping[int, int], batch: _Batch, rhs: np.ndarray, n_modes: int
+) -> np.ndarray:
+    """A single-cycle, mode-diagonal block (a cavity in its eigenbasis): its round trip at
+    the first state is diagonal, a_0 = y / (1 - C(p) m0) mode by mode."""
+    P = rhs.shape[0]
+    ses = [batch.edges[k] for k in cycle]
+    diags = []
+    for se in ses:
+        op = batch.operators[se.edge]
+        diags.append(np.ones(n_modes, complex) if op.diag is None else op.diag)
+    coef = [np.broadcast_to(batch.coefficient(se), (P,)) for se in ses]
+    m0 = np.ones(n_modes, dtype=complex)
+    for d in diags:
+        m0 = m0 * d
+    c_total = np.ones(P, dtype=complex)
+    for c in coef:
+        c_total = c_total * c
+    states = [se.src for se in ses]
+    b_at = [rhs[:, local[s]] for s in states]
+    v = np.zeros((P, n_modes), dtype=complex)
+    for i in range(1, len(ses)):
+        v = coef[i - 1][:, None] * (v * diags[i - 1]) + b_at[i]
+    y = coef[-1][:, None] * (v * diags[-1]) + b_at[0]
+    a = y / (1.0 - c_total[:, None] * m0[None, :])
+    x = np.empty_like(rhs)
+    x[:, local[states[0]]] = a
+    for i in range(1, len(ses)):
+        a = coef[i - 1][:, None] * (a * diags[i - 1]) + b_at[i]
+        x[:, local[states[i]]] = a
     return x
 
 

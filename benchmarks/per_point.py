@@ -81,9 +81,8 @@ def measure(name: str, repeats: int, with_finesse: bool) -> dict[str, tuple[floa
     }
 
 
-def rss() -> None:
-    """Peak RSS of a 1,000-point misaligned-cavity sweep at maxtem 20, in a fresh process."""
-    text = layout("misaligned_cavity_maxtem10", 999).replace("maxtem=10", "maxtem=20")
+def _peak_rss(text: str) -> tuple[float, float]:
+    """(peak RSS in MB, seconds) of running ``text`` in a fresh process."""
     code = (
         "import resource, sys\n"
         "from modesim.api import parse\n"
@@ -94,11 +93,19 @@ def rss() -> None:
     out = subprocess.run(
         [sys.executable, "-c", code], input=text, capture_output=True, text=True, check=True
     )
-    dt = time.perf_counter() - t0
-    print(
-        f"misaligned cavity, maxtem 20, 1000 points: peak RSS {float(out.stdout):.0f} MB "
-        f"({dt:.1f} s)"
-    )
+    return float(out.stdout), time.perf_counter() - t0
+
+
+def rss() -> None:
+    """Peak RSS of misaligned-cavity sweeps at maxtem 20, each in a fresh process: 1,000
+    points of a tuning (solved as arrays) and 300 of a tilt (point by point, every
+    point a new sparse LU: the caches' byte budgets bound the memory)."""
+    base = layout("misaligned_cavity_maxtem10", 999).replace("maxtem=10", "maxtem=20")
+    mb, dt = _peak_rss(base)
+    print(f"misaligned cavity, maxtem 20, ETM.phi, 1000 points: peak RSS {mb:.0f} MB ({dt:.1f} s)")
+    tilt = base.replace("xaxis(ETM.phi, lin, -0.5, 0.5, 999)", "xaxis(ETM.xbeta, lin, 0, 2u, 299)")
+    mb, dt = _peak_rss(tilt)
+    print(f"misaligned cavity, maxtem 20, ETM.xbeta, 300 points: peak RSS {mb:.0f} MB ({dt:.1f} s)")
 
 
 def profile(name: str) -> None:

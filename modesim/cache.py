@@ -26,8 +26,8 @@ def nbytes(obj: Any) -> int:
         return int(obj.nbytes)
     if hasattr(obj, "nbytes"):  # SizedSolver and similar
         return int(obj.nbytes)
-    if hasattr(obj, "L") and hasattr(obj, "U"):  # scipy SuperLU
-        return 16 * int(obj.L.nnz + obj.U.nnz) + 8 * int(obj.shape[0])
+    if hasattr(obj, "perm_c") and hasattr(obj, "nnz"):  # scipy SuperLU (see modal/solver.py)
+        return 64 * int(obj.nnz) + 8 * int(obj.shape[0])
     if isinstance(obj, tuple | list):
         return 64 + sum(nbytes(o) for o in obj)
     if hasattr(obj, "__dict__"):

@@ -50,8 +50,8 @@ class PointState:
 
 
 #: Memory budgets (bytes) of the caches kept between sweep points.
-OPERATOR_CACHE_BYTES = 256 * 2**20
-FACTOR_CACHE_BYTES = 128 * 2**20
+OPERATOR_CACHE_BYTES = 64 * 2**20
+FACTOR_CACHE_BYTES = 64 * 2**20
 
 
 @dataclass(frozen=True)

@@ -354,7 +354,9 @@ def _factor_block(block, local, edges, operators, modulator_factors, n_modes) ->
         shape=(n * n_modes, n * n_modes),
     )
     lu = splu(a)
-    size = 16 * int(lu.L.nnz + lu.U.nnz) + 16 * n * n_modes
+    # SuperLU's supernodal storage takes about 3.3 times 16 bytes per non-zero of L + U
+    # (measured as process memory on a maxtem-20 misaligned cavity): count 64.
+    size = 64 * int(lu.nnz) + 16 * n * n_modes
     return BlockSolver(lambda rhs: lu.solve(rhs.reshape(-1)).reshape(n, n_modes), size)
 
 

@@ -372,20 +372,26 @@ def _low_rank(
             (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
             shape=(n * N,) * 2,
         )
-        lu = splu(a)
+        solver = splu(a).solve
         extra = None
         if varying:
             u = np.zeros((n * N, len(varying) * N), dtype=complex)
             for col, (_k, i, _j, m) in enumerate(varying):
                 u[i * N : (i + 1) * N, col * N : (col + 1) * N] = m
-            h = lu.solve(u)  # (nN, kN)
+            h = solver(u)  # (nN, kN)
             src_rows = np.concatenate([np.arange(j * N, (j + 1) * N) for _k, _i, j, _m in varying])
             g = h[src_rows]  # (kN, kN)
             form = schur_form(g) if len(varying) == 1 else None
             extra = (tuple(k for k, *_ in varying), h, src_rows, g, form)
-        hit = cache[key] = (lu, extra)
-    lu, extra = hit
-    z = lu.solve(np.ascontiguousarray(rhs.reshape(P, n * N).T))  # (nN, P)
+        hit = cache[key] = (solver, extra)
+    solver, extra = hit
+    flat = rhs.reshape(P, n * N)
+    if P > 1 and np.array_equal(flat, np.broadcast_to(flat[:1], flat.shape)):
+        # The same light arrives at every point (the swept edges are inside the block):
+        # one solve serves them all.
+        z = np.repeat(solver(np.ascontiguousarray(flat[0])[:, None]), P, axis=1)
+    else:
+        z = solver(np.ascontiguousarray(flat.T))  # (nN, P)
     if extra is not None:
         ks, h, src_rows, g, form = extra
         deltas = np.stack(

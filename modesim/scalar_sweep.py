@@ -20,9 +20,9 @@ as a single run would.
 from __future__ import annotations
 
 from collections import ChainMap
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -30,9 +30,7 @@ from modesim.constants import C_LIGHT
 from modesim.modal.batch import solve_batch
 from modesim.model.program import Program, evaluate_slot
 from modesim.model.values import BadValue, coerce_value
-
-if TYPE_CHECKING:
-    from modesim.simulation import Prepared, Simulation
+from modesim.point import Prepared
 
 __all__ = ["PointColumns", "ScalarSweep", "plan_scalar_sweep"]
 
@@ -204,14 +202,16 @@ def point_values(
 
 
 def solve_scalar_sweep(
-    sim: Simulation,
     pre: Prepared,
     plan: ScalarSweep,
     values: Mapping[str, np.ndarray],
+    n_modes: int,
+    unit_laser: Callable[[str], np.ndarray],
     cache: dict[Any, Any] | None = None,
 ) -> np.ndarray:
     """The amplitudes (P, n_reachable, N) of every point of the chunk, ``pre`` the
-    prepared reference point (any point of the sweep) and ``cache`` what
+    prepared reference point (any point of the sweep), ``unit_laser(name)`` the vector a
+    laser would emit at 1 W and phase 0, and ``cache`` what
     :func:`~modesim.modal.batch.solve_batch` keeps for it."""
     P = len(next(iter(values.values())))
     model = pre.model
@@ -227,7 +227,7 @@ def solve_scalar_sweep(
         ctype = comp.type
         emission = ctype.emission(batch_params)
         if emission is not None and name in pre.lasers:
-            unit = sim.unit_laser(pre, name)
+            unit = unit_laser(name)
             amp = np.sqrt(np.asarray(emission.P, dtype=float)) * np.exp(
                 1j * np.radians(np.asarray(emission.phase, dtype=float))
             )
@@ -242,6 +242,4 @@ def solve_scalar_sweep(
             s = ctype.amplitude(batch_params, e.coupling, pre.offsets, f0, nr)
             scalars[ei] = np.broadcast_to(s, (P, len(pre.offsets)))
     factors = {li: np.asarray(c) for li, c in pre.factors.items()}
-    return solve_batch(
-        pre.structure, pre.operators, scalars, factors, sources, len(sim.modes), P, cache
-    )
+    return solve_batch(pre.structure, pre.operators, scalars, factors, sources, n_modes, P, cache)

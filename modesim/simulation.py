@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Hashable, Mapping, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -32,43 +31,14 @@ from modesim.modal.solver import (
 )
 from modesim.model.core import Model, ModeSelection
 from modesim.model.program import Program
+from modesim.point import PointState, Prepared
 from modesim.scalar_sweep import plan_scalar_sweep, point_values, solve_scalar_sweep
 from modesim.trace.network import Edge, OpticalNetwork, build_network
 from modesim.trace.tracer import BeamTrace, trace_beam
 
-
-@dataclass(frozen=True)
-class PointState:
-    """Everything computed for one parameter point (for inspection and detectors)."""
-
-    model: Model
-    trace: BeamTrace | None
-    network: OpticalNetwork
-    offsets: np.ndarray
-    modes: np.ndarray
-    fields: Fields
-
-
 #: Memory budgets (bytes) of the caches kept between sweep points.
 OPERATOR_CACHE_BYTES = 64 * 2**20
 FACTOR_CACHE_BYTES = 64 * 2**20
-
-
-@dataclass(frozen=True)
-class Prepared:
-    """One point up to its solve (see :meth:`Simulation.prepare`): ``sources`` are the
-    vectors the lasers emit at their output nodes ``lasers``."""
-
-    model: Model
-    trace: BeamTrace | None
-    network: OpticalNetwork
-    offsets: np.ndarray
-    structure: Structure
-    operators: tuple[EdgeOperator, ...]
-    serials: tuple[Hashable, ...]
-    factors: Mapping[int, complex]
-    sources: Mapping[str, np.ndarray]
-    lasers: Mapping[str, str]
 
 
 class Simulation:
@@ -364,7 +334,9 @@ class Simulation:
         if ref is None or ref[0] != plan:
             ref = self._scalar_reference = (plan, self.prepare(points[0]), {})
         _, pre, cache = ref
-        amps = solve_scalar_sweep(self, pre, plan, values, cache)
+        amps = solve_scalar_sweep(
+            pre, plan, values, len(self.modes), lambda name: self.unit_laser(pre, name), cache
+        )
         self.stats["solves"] += 1
         st = PointState(
             pre.model,

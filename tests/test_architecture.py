@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from modesim.components import COMPONENT_TYPES
-from modesim.elements.registry import ELEMENT_SPECS
 from modesim.elements.spec import PARAM_TYPES
+from modesim.registry import ELEMENT_SPECS
 
 PACKAGE = Path(__file__).parents[1] / "modesim"
 
@@ -19,22 +19,23 @@ PACKAGE = Path(__file__).parents[1] / "modesim"
 #: The first matching prefix (module path relative to modesim/) gives a module's stage.
 STAGES: tuple[tuple[str, ...], ...] = (
     ("errors", "constants", "version", "cache", "optics", "language._gc"),
-    ("elements.spec", "elements.sources", "elements.commands"),
+    ("elements",),
     ("components",),
     ("model.core",),
     ("detectors",),
-    ("elements",),
+    ("registry",),
     ("results", "language"),
     ("model",),
     ("trace", "design"),
     ("modal",),
+    ("point",),
     ("simulation", "scalar_sweep"),
     ("sweep", "runner", "regress"),
     ("plot",),
-    ("api", "__init__", "elements.reference"),
+    ("api", "__init__", "reference"),
     ("cli",),
 )
-#: elements.reference generates the language reference from every stage's vocabulary:
+#: reference generates the language reference from every stage's vocabulary:
 #: a face, like the CLI, not a stage of the data flow.
 #: The detector driver evaluates solved points: it sits above the solver, beside the
 #: simulation (its module is in detectors/ with the units it drives).
@@ -165,7 +166,7 @@ def test_no_kind_name_comparisons_outside_the_unit_modules():
     found = []
     for module, path in MODULES.items():
         # The units, and the declarations (which name kinds as data: allowed=...).
-        if module.startswith(("components", "detectors", "elements")):
+        if module.startswith(("components", "detectors", "elements", "registry")):
             continue
         tree = ast.parse(path.read_text())
         exported = {

@@ -15,7 +15,10 @@ from types import MappingProxyType
 
 from modesim.detectors import amplitude, beam_properties, power, segmented
 from modesim.detectors.base import DetectorType
+from modesim.detectors.segmented import Geometry
 from modesim.elements.spec import ElementSpec
+from modesim.errors import SourcePos
+from modesim.model.core import Detector
 
 #: Every detector type, in the order of the language reference.
 DETECTOR_TYPES_IN_ORDER: tuple[DetectorType, ...] = (
@@ -55,3 +58,21 @@ def detector_type(kind: str) -> DetectorType:
         return DETECTOR_TYPES[kind]
     except KeyError:
         raise KeyError(f"no detector type {kind!r}; known: {', '.join(DETECTOR_TYPES)}") from None
+
+
+def geometry_from_params(
+    kind: str, params: Mapping, pos: SourcePos | None = None
+) -> Geometry | None:
+    """Validated geometry of a photodiode of kind ``kind`` ('qpd', 'bpd', 'pd', 'pd1',
+    'pd2') with evaluated ``params``, or None for an unsegmented pd: the detector type's
+    :meth:`Photodiode.geometry_of`. Raises ModesimError (at ``pos``) for invalid values,
+    ValueError for a kind that is not a photodiode."""
+    dtype = DETECTOR_TYPES.get(kind)
+    if not isinstance(dtype, segmented.Photodiode):
+        raise ValueError(f"detector kind {kind!r} has no segment geometry")
+    return dtype.geometry_of(params, pos)
+
+
+def geometry_for(detector: Detector) -> Geometry | None:
+    """:func:`geometry_from_params` for a model :class:`~modesim.model.core.Detector`."""
+    return geometry_from_params(detector.kind, detector.params, detector.pos)

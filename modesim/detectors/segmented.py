@@ -453,27 +453,6 @@ def split_geometry(params: Mapping, pos: SourcePos | None = None) -> SplitGeomet
     return SplitGeometry(axis=name[0])
 
 
-def geometry_from_params(
-    kind: str, params: Mapping, pos: SourcePos | None = None
-) -> Geometry | None:
-    """Validated geometry of a photodiode of kind ``kind`` ('qpd', 'bpd', 'pd', 'pd1',
-    'pd2') with evaluated ``params``, or None for an unsegmented pd: the detector type's
-    :meth:`Photodiode.geometry_of`. Raises ModesimError (at ``pos``) for invalid values,
-    ValueError for a kind that is not a photodiode."""
-    # The registry imports this module: look the type up when called.
-    from modesim.detectors.registry import DETECTOR_TYPES
-
-    dtype = DETECTOR_TYPES.get(kind)
-    if not isinstance(dtype, Photodiode):
-        raise ValueError(f"detector kind {kind!r} has no segment geometry")
-    return dtype.geometry_of(params, pos)
-
-
-def geometry_for(detector: Detector) -> Geometry | None:
-    """:func:`geometry_from_params` for a model :class:`~modesim.model.core.Detector`."""
-    return geometry_from_params(detector.kind, detector.params, detector.pos)
-
-
 # ----------------------------------------------------------------------------- photodiodes
 @dataclass(frozen=True, eq=False)
 class PhotodiodeSample:

@@ -4,7 +4,7 @@ One :class:`ElementSpec` per element (component, source, detector, variable) or
 command. The declaration drives everything that is generic: matching positional
 and keyword arguments, type and range checks, defaults, did-you-mean
 suggestions for misspelt names, and the generated language reference
-(``python -m modesim.elements.reference``). Names, parameter names, defaults,
+(``python -m modesim.reference``). Names, parameter names, defaults,
 units and positional order follow FINESSE 3.0.2's element signatures.
 """
 

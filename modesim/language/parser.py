@@ -627,8 +627,8 @@ def _syntax_diagnostic(exc: _SyntaxError, source: str, filename: str) -> Diagnos
 
 def _lone_word(word: str) -> tuple[str, str | None]:
     """Message and hint for a line holding a single word."""
-    from modesim.elements.registry import COMMAND_TABLE, ELEMENTS
     from modesim.errors import did_you_mean
+    from modesim.registry import COMMAND_TABLE, ELEMENTS
 
     if word in COMMAND_TABLE:
         return f"'{word}' is a command and needs parentheses", f"write '{word}(...)'"

@@ -19,7 +19,6 @@ from types import MappingProxyType
 from typing import Any, NamedTuple
 
 from modesim.detectors.registry import detector_type
-from modesim.elements.registry import COMMAND_TABLE
 from modesim.elements.spec import ElementSpec, ParamSpec
 from modesim.errors import Diagnostic, ModesimError, SourcePos
 from modesim.language.syntax import Arg
@@ -36,6 +35,7 @@ from modesim.model.core import (
 from modesim.model.diagnostics import sorted_diagnostics
 from modesim.model.plans import ComponentPlan
 from modesim.model.values import BadValue, coerce_value, describe
+from modesim.registry import COMMAND_TABLE
 
 __all__ = ["Entry", "Structure", "assemble", "assembly_problems"]
 

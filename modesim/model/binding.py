@@ -15,19 +15,19 @@ from types import MappingProxyType
 from typing import NamedTuple
 
 from modesim.elements.commands import ANALYSES
-from modesim.elements.registry import (
-    COMMAND_TABLE,
-    ELEMENTS,
-    FINESSE_UNSUPPORTED,
-    command_spec,
-    element_spec,
-)
 from modesim.elements.spec import ElementSpec
 from modesim.errors import SourcePos, did_you_mean
 from modesim.language.syntax import Arg, CommandStmt, ElementStmt, Script
 from modesim.model.diagnostics import Report
 from modesim.model.expressions import CONSTANTS
 from modesim.model.values import describe
+from modesim.registry import (
+    COMMAND_TABLE,
+    ELEMENTS,
+    FINESSE_UNSUPPORTED,
+    command_spec,
+    element_spec,
+)
 
 __all__ = [
     "RESERVED_NAMES",

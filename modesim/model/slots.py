@@ -19,7 +19,6 @@ from typing import Any, NamedTuple
 from modesim.components import ComponentType, component_type
 from modesim.components.base import Rule
 from modesim.constants import DEFAULT_LAMBDA0
-from modesim.elements.registry import COMMAND_TABLE
 from modesim.elements.spec import ParamSpec
 from modesim.errors import SourcePos, did_you_mean
 from modesim.language.syntax import Arg, Expr, Name
@@ -29,6 +28,7 @@ from modesim.model.expressions import CONSTANTS, FUNCTIONS, references
 from modesim.model.plans import ComponentPlan, component_plan
 from modesim.model.topology import Names
 from modesim.model.values import describe
+from modesim.registry import COMMAND_TABLE
 
 __all__ = ["Slot", "component_type_of", "make_slots", "ref_key"]
 

@@ -22,11 +22,11 @@ def test_split_pd2_is_the_time_average():
     st = sim.state()
     det = st.model.detectors["X2c"]
     amps = st.fields.at_node("D.p1.i")
-    from modesim.detectors import power, segmented
+    from modesim.detectors import power, registry, segmented
 
     node = det.node
     bm = segmented.beat_matrices_for_beam(
-        segmented.geometry_for(det),
+        registry.geometry_for(det),
         st.trace.qx[node],
         st.trace.qy[node],
         st.model.lambda0,

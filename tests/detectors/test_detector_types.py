@@ -21,9 +21,9 @@ from modesim.detectors.base import (
     PointwiseDetector,
 )
 from modesim.detectors.registry import DETECTOR_TYPES, DETECTORS, detector_type
-from modesim.elements.registry import ELEMENT_SPECS, element_spec
 from modesim.elements.spec import ElementSpec, ParamSpec
 from modesim.errors import ModesimError
+from modesim.registry import ELEMENT_SPECS, element_spec
 from modesim.simulation import Simulation
 
 DETECTORS_DIR = Path(__file__).resolve().parents[2] / "modesim" / "detectors"

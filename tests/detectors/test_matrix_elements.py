@@ -16,6 +16,7 @@ import math
 import numpy as np
 import pytest
 
+from modesim.detectors.registry import geometry_for, geometry_from_params
 from modesim.detectors.segmented import (
     BPDGeometry,
     QPDGeometry,
@@ -24,8 +25,6 @@ from modesim.detectors.segmented import (
     beat_matrices,
     beat_matrices_for_beam,
     detector_layout,
-    geometry_for,
-    geometry_from_params,
     segment_beats,
 )
 from modesim.detectors.segments import disc_matrix

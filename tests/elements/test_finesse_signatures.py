@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from modesim.elements.registry import command_spec, element_spec
+from modesim.registry import command_spec, element_spec
 
 finesse = pytest.importorskip("finesse")
 # A directory tests/vs_finesse on sys.path can pose as the package: require the real one.

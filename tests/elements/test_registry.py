@@ -7,8 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from modesim.elements.reference import generate
-from modesim.elements.registry import (
+from modesim.elements.spec import REQUIRED, ElementSpec, ParamSpec
+from modesim.reference import generate
+from modesim.registry import (
     COMMAND_SPECS,
     COMMAND_TABLE,
     ELEMENT_SPECS,
@@ -16,7 +17,6 @@ from modesim.elements.registry import (
     command_spec,
     element_spec,
 )
-from modesim.elements.spec import REQUIRED, ElementSpec, ParamSpec
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -115,8 +115,8 @@ def test_reference_lists_every_element_parameter_and_command():
 
 
 def test_readme_language_reference_is_up_to_date():
-    # Regenerate with: python -m modesim.elements.reference --readme README.md
-    from modesim.elements.reference import README_END, README_START, readme_section
+    # Regenerate with: python -m modesim.reference --readme README.md
+    from modesim.reference import README_END, README_START, readme_section
 
     text = (ROOT / "README.md").read_text()
     section = text.split(README_START, 1)[1].split(README_END, 1)[0]

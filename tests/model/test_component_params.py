@@ -9,8 +9,8 @@ import math
 import pytest
 
 from modesim.api import load, parse
-from modesim.elements.registry import ELEMENT_SPECS
 from modesim.errors import ModesimError
+from modesim.registry import ELEMENT_SPECS
 
 
 def params(text: str, name: str) -> dict:

@@ -1,7 +1,7 @@
 """Generate the layout-language reference (markdown) from the element registry.
 
-    python -m modesim.elements.reference                    # print it
-    python -m modesim.elements.reference --readme README.md # refresh the README's copy
+    python -m modesim.reference                    # print it
+    python -m modesim.reference --readme README.md # refresh the README's copy
 
 Everything element-specific comes from the declarations in the element registry
 (names, aliases, ports, parameters with type, unit, default and description), and
@@ -18,8 +18,8 @@ import sys
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
-from modesim.elements.registry import COMMAND_SPECS, ELEMENT_SPECS
 from modesim.elements.spec import DOMAINS, PARAM_TYPES, ElementSpec, ParamSpec
+from modesim.registry import COMMAND_SPECS, ELEMENT_SPECS
 
 _SECTIONS = (
     ("component", "Components"),
@@ -34,7 +34,7 @@ _INTRO = """\
 modesim reads a compatible subset of FINESSE 3 KatScript: the same element
 names (long and short), parameter names, defaults, units, positional order and
 sign conventions, plus modesim's own `qpd`, `bpd` and `trace_config`. This page
-is generated from the element declarations (`python -m modesim.elements.reference`).
+is generated from the element declarations (`python -m modesim.reference`).
 
 ## Syntax
 
@@ -226,7 +226,7 @@ def generate(vocabulary: Vocabulary | None = None) -> str:
 
 README_START = (
     "<!-- language reference: generated from the element registry by "
-    "`python -m modesim.elements.reference --readme README.md`; do not edit by hand -->"
+    "`python -m modesim.reference --readme README.md`; do not edit by hand -->"
 )
 README_END = "<!-- end of language reference -->"
 

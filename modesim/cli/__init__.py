@@ -29,8 +29,4 @@ def main() -> None:
 
 # Subcommand modules register their commands on ``main`` when imported.
 for _mod in ("inspect", "runs", "regress"):
-    try:
-        importlib.import_module(f"modesim.cli.{_mod}")
-    except ModuleNotFoundError as exc:  # a family not yet present in this tree
-        if exc.name != f"modesim.cli.{_mod}":
-            raise
+    importlib.import_module(f"modesim.cli.{_mod}")

@@ -17,6 +17,7 @@ import math
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
+from modesim.constants import C_LIGHT
 from modesim.errors import Diagnostic, SourcePos
 from modesim.language.syntax import (
     Array,
@@ -30,8 +31,8 @@ from modesim.language.syntax import (
     walk,
 )
 
-#: Speed of light in vacuum (m/s), exact.
-C0 = 299_792_458.0
+#: The language's ``c0``: the speed of light in vacuum (m/s).
+C0 = C_LIGHT
 
 #: Named constants of the language.
 CONSTANTS: Mapping[str, Any] = {

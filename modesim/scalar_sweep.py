@@ -2,14 +2,15 @@
 
 A chunk qualifies when every parameter its points set, and every parameter computed
 from those, is an *amplitude parameter* of its component
-(:attr:`ComponentType.amplitude_params <modesim.components.base.ComponentType.amplitude_params>`:
-a mirror's or beamsplitter's tuning, a laser's power and phase) or a ``var`` feeding
-only such parameters. Then the network, the beam trace, the frequency plan, the mode
-couplings and the per-mode phases are those of the chunk's first point, which is
-prepared as any point is (and so validated as any point is); the other points differ in
-the scalar amplitudes of the couplings of the swept components and in the lasers'
-vectors. Those are evaluated as arrays over the points and the network equations are
-solved together (:func:`modesim.modal.batch.solve_batch`).
+(:attr:`ComponentType.amplitude_params
+<modesim.components.base.ComponentType.amplitude_params>`: a mirror's or beamsplitter's
+tuning, a laser's power and phase), a detector's number (a demodulation phase:
+post-processing) or a ``var`` feeding only such parameters. Then the network, the beam
+trace, the frequency plan, the mode couplings and the per-mode phases are those of the
+chunk's first point, which is prepared as any point is (and so validated as any point
+is); the other points differ in the scalar amplitudes of the couplings of the swept
+components and in the lasers' vectors. Those are evaluated as arrays over the points and
+the network equations are solved together (:func:`modesim.modal.batch.solve_batch`).
 
 Each point's values are still evaluated and checked one by one (the parameter
 expressions and their type and range checks are the builder's); a point that fails its
@@ -21,7 +22,7 @@ from __future__ import annotations
 
 from collections import ChainMap
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -88,6 +89,8 @@ class ScalarSweep:
     keys: tuple[str, ...]
     derived: tuple[str, ...]
     params: Mapping[str, tuple[tuple[str, str], ...]]  # component -> ((param, slot key), ...)
+    #: detector -> ((param, slot key), ...): post-processing only (a demodulation phase).
+    detector_params: Mapping[str, tuple[tuple[str, str], ...]] = field(default_factory=dict)
 
 
 def plan_scalar_sweep(program: Any, points: Sequence[Mapping[str, Any]]) -> ScalarSweep | None:
@@ -112,6 +115,7 @@ def plan_scalar_sweep(program: Any, points: Sequence[Mapping[str, Any]]) -> Scal
                 affected.add(dep)
                 stack.append(dep)
     params: dict[str, list[tuple[str, str]]] = {}
+    detector_params: dict[str, list[tuple[str, str]]] = {}
     for key in affected:
         slot = program.slots[key]
         entry = program.structure.by_name.get(slot.owner)
@@ -119,6 +123,11 @@ def plan_scalar_sweep(program: Any, points: Sequence[Mapping[str, Any]]) -> Scal
             return None
         category = entry.spec.category
         if category == "variable":
+            continue
+        if category == "detector" and slot.param.type == "real":
+            # A detector's numbers (demodulation phase and frequency, segment geometry)
+            # act after the solve: the fields are those of the first point.
+            detector_params.setdefault(slot.owner, []).append((slot.param.name, key))
             continue
         if category != "component":
             return None
@@ -128,7 +137,13 @@ def plan_scalar_sweep(program: Any, points: Sequence[Mapping[str, Any]]) -> Scal
             return None
         params.setdefault(slot.owner, []).append((slot.param.name, key))
     derived = tuple(k for k in program.order if k in affected and k not in keys)
-    return ScalarSweep(targets, tuple(keys), derived, {k: tuple(v) for k, v in params.items()})
+    return ScalarSweep(
+        targets,
+        tuple(keys),
+        derived,
+        {k: tuple(v) for k, v in params.items()},
+        {k: tuple(v) for k, v in detector_params.items()},
+    )
 
 
 #: A real value's range check as an array predicate (the declarations' DOMAINS).

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Hashable, Mapping, Sequence
+from dataclasses import replace
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -17,6 +19,7 @@ import numpy as np
 from modesim.cache import ByteLRU
 from modesim.detectors import outputs as det_outputs
 from modesim.detectors.base import OutputSpec
+from modesim.detectors.outputs import PointRecord
 from modesim.errors import ModesimError
 from modesim.modal.frequencies import plan_frequencies
 from modesim.modal.modes import make_modes
@@ -334,10 +337,17 @@ class Simulation:
         if ref is None or ref[0] != plan:
             ref = self._scalar_reference = (plan, self.prepare(points[0]), {})
         _, pre, cache = ref
-        amps = solve_scalar_sweep(
-            pre, plan, values, len(self.modes), lambda name: self.unit_laser(pre, name), cache
-        )
-        self.stats["solves"] += 1
+        n = len(points)
+        if plan.params:
+            amps = solve_scalar_sweep(
+                pre, plan, values, len(self.modes), lambda name: self.unit_laser(pre, name), cache
+            )
+            self.stats["solves"] += 1
+        else:
+            # Only detector numbers change: one solve (the point-by-point one, so a
+            # single point gives the same bits) serves every point.
+            fields = self.state(points[0]).fields
+            amps = np.broadcast_to(fields.values, (n, *fields.values.shape))
         st = PointState(
             pre.model,
             pre.trace,
@@ -357,7 +367,22 @@ class Simulation:
             a = amps[:, np.maximum(idx, 0), :]
             a[:, idx < 0, :] = 0.0
             at_node[node] = a
-        out = self.detectors.finish_stacked(first, at_node)
+        if not plan.detector_params:
+            out = self.detectors.finish_stacked(first, at_node)
+        else:
+            # Detector numbers differ between points: their samples are collected anew,
+            # point by point (no solve, no model).
+            records = []
+            for i in range(n):
+                dets = {}
+                for name, pairs in plan.detector_params.items():
+                    det = pre.model.detectors[name]
+                    params = dict(det.params)
+                    params.update((pname, float(values[key][i])) for pname, key in pairs)
+                    dets[name] = replace(det, params=MappingProxyType(params))
+                here = PointRecord({node: a[i] for node, a in at_node.items()}, first.samples)
+                records.append(self.detectors.recollect(st, here, dets))
+            out = self.detectors.finish(records)
         for node in self.trace_nodes:
             q = (np.nan + 0j, np.nan + 0j)
             if pre.trace is not None:

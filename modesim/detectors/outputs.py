@@ -21,7 +21,7 @@ from modesim.detectors.registry import detector_type
 from modesim.errors import ModesimError
 
 if TYPE_CHECKING:
-    from modesim.model.core import Model
+    from modesim.model.core import Detector, Model
 
 
 @dataclass(frozen=True)
@@ -102,6 +102,18 @@ class DetectorSet:
                 if node not in amps:
                     amps[node] = st.fields.at_node(node)
         return PointRecord(amps, samples)
+
+    def recollect(
+        self, st: SolvedPoint, record: PointRecord, detectors: Mapping[str, Detector]
+    ) -> PointRecord:
+        """``record`` with the samples of ``detectors`` (name -> the detector with this
+        point's parameter values) collected anew: a point that differs from ``st`` only in
+        detector parameters (its fields are ``record``'s)."""
+        view = PointView(st)
+        samples = dict(record.samples)
+        for name, det in detectors.items():
+            samples[name] = self._types[name].collect(det, view)
+        return PointRecord(record.amps, samples)
 
     def finish(self, records: Sequence[PointRecord]) -> dict[str, np.ndarray]:
         """Every output over the points of ``records``: name -> array (P, *shape) of the

@@ -49,6 +49,16 @@ CASES = {
         2,
         {"EX.phi": [-0.05, 0.0, 0.02, 0.1], "EY.phi": [0.1, 0.0, -0.02, 0.0]},
     ),
+    "tuning and demodulation phase together": (
+        _layout("plane_wave_fp_pdh"),
+        None,
+        {"ETM.phi": [-3, 0, 0.01, 7], "PDH_I.phase": [0.0, 30.0, 90.0, -45.0]},
+    ),
+    "demodulation phase alone (one solve)": (
+        _layout("mismatched_cavity_maxtem20"),
+        4,
+        {"PDH_I.phase": [0.0, 30.0, 90.0, -45.0]},
+    ),
     "laser power and phase": (
         _layout("mismatched_cavity_maxtem20"),
         4,

@@ -21,6 +21,7 @@ from modesim.constants import DEFAULT_LAMBDA0
 from modesim.design.converter import design_converter
 from modesim.errors import ModesimError
 from modesim.model.core import Model
+from modesim.trace.network import build_network
 from modesim.trace.path import beam_along_path, path_nodes
 from modesim.trace.tracer import BeamTrace, trace_beam
 
@@ -45,17 +46,32 @@ def _fmt_len(x: float) -> str:
     return "inf" if math.isinf(x) else f"{x:.6g}"
 
 
-def summary(model: Model, trace: BeamTrace) -> str:
-    """The text printed by ``modesim check``."""
+def _head(model: Model, n_nodes: int) -> list[str]:
     comps = [c for c in model.components.values() if not c.type.is_space]
     spaces = [c for c in model.components.values() if c.type.is_space]
-    lines = [
+    return [
         f"{model.source_file}: OK",
         f"  elements: {len(comps)} components, {len(spaces)} spaces, "
         f"{len(model.detectors)} detectors",
-        f"  optical nodes: {len(trace.nodes)}",
-        f"  trace ({'symmetric' if trace.symmetric else 'asymmetric'}), in order:",
+        f"  optical nodes: {n_nodes}",
     ]
+
+
+def plane_wave_summary(model: Model) -> str:
+    """What ``modesim check`` prints for a layout without a gauss or a cavity: it runs as
+    a plane wave (HG00 only), so there is no beam to trace."""
+    lines = _head(model, len(build_network(model).nodes))
+    lines.append(
+        "  plane wave: no gauss and no cavity, so no beam trace (HG00 only); add a gauss "
+        "or a cavity for beam sizes, Gouy phases and higher-order modes"
+    )
+    return "\n".join(lines)
+
+
+def summary(model: Model, trace: BeamTrace) -> str:
+    """The text printed by ``modesim check``."""
+    lines = _head(model, len(trace.nodes))
+    lines.append(f"  trace ({'symmetric' if trace.symmetric else 'asymmetric'}), in order:")
     for name in trace.order:
         n_nodes = sum(1 for s in trace.source.values() if s == name)
         if name in model.cavities:
@@ -97,6 +113,10 @@ def summary(model: Model, trace: BeamTrace) -> str:
 @report_errors
 def check(layout: str) -> None:
     """Parse, build and trace LAYOUT; print a short summary."""
+    model = load_layout(layout)
+    if not model.gauss and not model.cavities:
+        click.echo(plane_wave_summary(model))
+        return
     model, trace = _traced(layout)
     click.echo(summary(model, trace))
 

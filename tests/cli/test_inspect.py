@@ -53,6 +53,22 @@ def test_check_summary(fp_file):
     assert "ITM.p1.i -> ITM.p2.o" in out  # the gauss beam is not matched to the cavity
 
 
+def test_check_reports_a_plane_wave_layout(tmp_path):
+    """A layout with no gauss and no cavity runs as a plane wave: check describes it
+    (components, spaces, detectors, optical nodes) instead of failing on the trace."""
+    p = tmp_path / "pw.kat"
+    text = "\n".join(
+        line for line in FP.format(rc=2.5).splitlines() if line[:3] not in ("cav", "gau")
+    )
+    p.write_text(text + "\npd P ITM.p1.o\n")
+    r = run("check", p)
+    assert r.exit_code == 0, r.output
+    assert "3 components, 2 spaces, 1 detectors" in r.output
+    assert "optical nodes: 10" in r.output
+    assert "plane wave: no gauss and no cavity" in r.output
+    assert run("run", p, "-o", tmp_path / "pw.h5", "-q").exit_code == 0
+
+
 def test_check_unstable_cavity_reports_line_column_caret(tmp_path):
     p = tmp_path / "bad.kat"
     p.write_text(FP.format(rc=0.5))

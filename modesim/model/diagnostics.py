@@ -3,11 +3,16 @@ together, sorted by position."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 
-from modesim.errors import Diagnostic, SourcePos
+from modesim.errors import Diagnostic, SourcePos, did_you_mean
 
-__all__ = ["Report", "sorted_diagnostics"]
+__all__ = ["SUGGESTION_LIMIT", "Report", "sorted_diagnostics"]
+
+#: A build searches "did you mean" suggestions for its first this many problems only:
+#: each search lists and compares the declared names, so a file with an unknown name
+#: on each of its 100,000 lines would otherwise take hours (quadratic in its size).
+SUGGESTION_LIMIT = 100
 
 
 class Report:
@@ -27,6 +32,14 @@ class Report:
 
     def add(self, diagnostic: Diagnostic) -> None:
         self.items.append(diagnostic)
+
+    def suggest(self, word: str, candidates: Callable[[], Iterable[str]]) -> str | None:
+        """:func:`~modesim.errors.did_you_mean` among ``candidates()`` while fewer than
+        :data:`SUGGESTION_LIMIT` problems were found, None after (``candidates`` is
+        only called then: listing a large layout's names costs as much as the search)."""
+        if len(self.items) >= SUGGESTION_LIMIT:
+            return None
+        return did_you_mean(word, list(candidates()))
 
     def __bool__(self) -> bool:
         return bool(self.items)

@@ -184,12 +184,17 @@ def ref_key(names: Names, nm: Name, report: Report) -> str | None:
         if head in FUNCTIONS:
             report.error(f"'{head}' is a function, not a value", nm.pos, f"call it: {head}(...)")
             return None
-        candidates = names.of_category("variable")
-        candidates += [k for k in CONSTANTS if k.islower()]
         report.error(
             f"unknown name '{head}'",
             nm.pos,
-            did_you_mean(head, candidates + list(names.decls))
+            report.suggest(
+                head,
+                lambda: [
+                    *names.of_category("variable"),
+                    *(k for k in CONSTANTS if k.islower()),
+                    *names.decls,
+                ],
+            )
             or f"define it with 'var {head} VALUE', or reference a parameter as elem.param",
         )
         return None
@@ -197,7 +202,7 @@ def ref_key(names: Names, nm: Name, report: Report) -> str | None:
         report.error(
             f"unknown element '{head}' in '{nm.name}'",
             nm.pos,
-            did_you_mean(head, list(names.decls)),
+            report.suggest(head, lambda: names.decls),
         )
         return None
     if len(parts) > 2:

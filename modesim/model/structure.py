@@ -57,7 +57,9 @@ def _spaces(names: Names, d: Declaration, report: Report) -> Mapping[str, Any]:
             report.error(
                 f"'{expr_text(e)}' is not a space",
                 e.pos,
-                did_you_mean(expr_text(e), [k for k, v in names.decls.items() if is_space(v.spec)]),
+                report.suggest(
+                    expr_text(e), lambda: [k for k, v in names.decls.items() if is_space(v.spec)]
+                ),
             )
         else:
             spaces.append(sd.name)
@@ -206,12 +208,13 @@ def element_ref(names: Names, p: ParamSpec, e: Expr, report: Report) -> str | No
     d = names.get(e.name)
     if d is None or (p.allowed and d.spec.name not in p.allowed):
         kinds = "/".join(p.allowed)
-        candidates = [k for k, v in names.decls.items() if v.spec.name in p.allowed]
         what = f"a {d.spec.name}" if d is not None else "not defined"
         report.error(
             f"'{e.name}' is {what}; {p.name} must name a {kinds}",
             e.pos,
-            did_you_mean(e.name, candidates),
+            report.suggest(
+                e.name, lambda: [k for k, v in names.decls.items() if v.spec.name in p.allowed]
+            ),
         )
         return None
     return e.name

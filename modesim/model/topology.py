@@ -126,11 +126,10 @@ def _no_component(names: Names, head: str, e: Name, report: Report, nodes: bool)
         elif d is not None:
             report.error(f"'{head}' is a {d.spec.name}, not an optical component", e.pos)
         else:
-            candidates = list(names.components)
             report.error(
                 f"node '{e.name}' does not exist: no component '{head}'",
                 e.pos,
-                did_you_mean(head, candidates),
+                report.suggest(head, lambda: names.components),
             )
     elif d is not None:
         report.error(f"'{head}' is a {d.spec.name}, not an optical component with ports", e.pos)
@@ -138,7 +137,7 @@ def _no_component(names: Names, head: str, e: Name, report: Report, nodes: bool)
         report.error(
             f"unknown component '{head}'",
             e.pos,
-            did_you_mean(head, names.of_category("component")),
+            report.suggest(head, lambda: names.of_category("component")),
         )
 
 

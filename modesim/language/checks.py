@@ -2,7 +2,7 @@
 the range of a double, a NUL character (a binary file), expressions nested too deeply
 for the passes that walk them, and a file of which no line is a statement (not a
 layout: its text is not echoed in the messages); and the split of a file into
-statements for reporting every syntax error."""
+statements for reporting every syntax error, and into a leading block checked first."""
 
 from __future__ import annotations
 
@@ -13,14 +13,20 @@ from collections.abc import Iterator
 from modesim.errors import Diagnostic, ModesimError, SourcePos
 from modesim.language.syntax import Array, Binary, Call, Expr, Name, Number, String, Unary
 
-#: After this many syntax errors the rest of a file is not parsed (a file with an error
-#: on each of its 100,000 lines is reported in a second, not in a minute).
-MAX_SYNTAX_ERRORS = 40
+#: After this many errors the rest of a file is not checked: neither parsed after this
+#: many syntax errors nor built after this many errors in its leading block (a file with
+#: an error on each of its 100,000 lines is reported in a second, not in a minute).
+MAX_ERRORS = 40
+#: A layout longer than this many lines is first checked by a leading block of about as
+#: many lines (:func:`leading_block`), so that a file full of errors stops early.
+LEADING_BLOCK_LINES = 1000
 
 __all__ = [
+    "LEADING_BLOCK_LINES",
+    "MAX_ERRORS",
     "MAX_EXPR_DEPTH",
     "MAX_LITERAL",
-    "MAX_SYNTAX_ERRORS",
+    "leading_block",
     "not_a_layout",
     "not_a_layout_error",
     "nul_error",
@@ -182,3 +188,15 @@ def statement_chunks(source: str) -> Iterator[tuple[int, str]]:
         i += 1
     if buf:
         yield start_line, "".join(buf)
+
+
+def leading_block(source: str, lines: int = LEADING_BLOCK_LINES) -> tuple[str, int] | None:
+    """The first whole statements of ``source`` that span at least ``lines`` lines, and
+    the number of the line after them; None when the file is not longer than that (the
+    split is lazy: a 100,000-line file is scanned for its first block only)."""
+    parts: list[str] = []
+    for start_line, chunk in statement_chunks(source):
+        if start_line > lines:
+            return "".join(parts), start_line
+        parts.append(chunk)
+    return None

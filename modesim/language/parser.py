@@ -37,8 +37,8 @@ from modesim.errors import Diagnostic, ModesimError, SourcePos
 from modesim.language._gc import gc_paused
 from modesim.language.checks import (
     _BIG_NUMBER_HINT,
+    MAX_ERRORS,
     MAX_EXPR_DEPTH,
-    MAX_SYNTAX_ERRORS,
     SI_EXPONENTS,
     not_a_layout,
     not_a_layout_error,
@@ -737,15 +737,33 @@ def parse_script(source: str, filename: str = "<string>") -> Script:
     return Script(statements=statements, filename=filename, source=source)
 
 
+def parse_rest(head: Script, source: str) -> Script:
+    """The syntax tree of ``source`` (without a byte order mark) from the tree ``head``
+    of its first whole statements (``head.source``, a prefix of ``source`` as
+    :func:`~modesim.language.checks.leading_block` cuts it): only the rest is parsed;
+    the result, errors included, is :func:`parse_script`'s of the whole ``source``."""
+    rest = source[len(head.source) :]
+    tail = None
+    if "\x00" not in rest:  # a NUL, even in a comment, is parse_script's to report
+        try:
+            with gc_paused():
+                tail = _parse_statements(rest, head.filename, head.source.count("\n") + 1, source)
+        except ModesimError:
+            pass  # every syntax error of the file, reported as parse_script does
+    if tail is None or any(too_deep(a.value) is not None for st in tail for a in st.args):
+        return parse_script(source, head.filename)
+    return Script(statements=head.statements + tail, filename=head.filename, source=source)
+
+
 def _all_syntax_errors(source: str, filename: str, first: ModesimError) -> ModesimError:
     """Re-parse statement by statement to report every syntax error, not just the
     first (falls back to the first when the split cannot isolate it), up to
-    :data:`MAX_SYNTAX_ERRORS`; then a last diagnostic says how many lines were not
+    :data:`MAX_ERRORS`; then a last diagnostic says how many lines were not
     checked."""
     diags: list[Diagnostic] = []
     n_statements = 0
     for start_line, chunk in statement_chunks(source):
-        if len(diags) >= MAX_SYNTAX_ERRORS:
+        if len(diags) >= MAX_ERRORS:
             rest = source.count("\n") + 1 - start_line + (not source.endswith("\n"))
             diags.append(
                 Diagnostic(
@@ -777,5 +795,6 @@ __all__ = [
     "SI_EXPONENTS",
     "Script",
     "number_value",
+    "parse_rest",
     "parse_script",
 ]

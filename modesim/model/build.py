@@ -30,23 +30,37 @@ overridden values and re-assembles the model.
 
 from __future__ import annotations
 
+import re
+from collections.abc import Sequence
+from dataclasses import replace
 from types import MappingProxyType
+from typing import cast
 
-from modesim.errors import ModesimError
+from modesim.errors import Diagnostic, ModesimError
 from modesim.language._gc import gc_paused
-from modesim.language.syntax import Script
+from modesim.language.checks import MAX_ERRORS, leading_block
+from modesim.language.syntax import CommandStmt, ElementStmt, Name, Script, Statement, walk
 from modesim.model.assemble import Entry, Structure, assemble, assembly_problems
 from modesim.model.binding import declare
 from modesim.model.commands import interpret_commands
 from modesim.model.core import Model
 from modesim.model.diagnostics import Report, sorted_diagnostics
+from modesim.model.expressions import CONSTANTS
 from modesim.model.program import Program, apply_overrides, evaluate_slots
 from modesim.model.slots import make_slots
 from modesim.model.structure import resolve_structure
-from modesim.model.topology import connect
+from modesim.model.topology import connect, is_space
 from modesim.model.values import coerce_value
+from modesim.registry import element_spec
 
-__all__ = ["apply_overrides", "build_model", "coerce_value"]
+__all__ = [
+    "apply_overrides",
+    "build_model",
+    "coerce_value",
+    "model_from_text",
+    "standalone_problems",
+    "standalone_statements",
+]
 
 
 def build_model(
@@ -67,10 +81,154 @@ def model_from_text(text: str, filename: str = "<string>") -> Model:
     """Parse and build a layout given as text (``filename`` labels its diagnostics).
 
     Raises :class:`ModesimError` listing every syntax or validation problem, each with
-    ``filename:line:col`` and a suggestion."""
-    from modesim.language.parser import parse_script
+    ``filename:line:col`` and a suggestion. A file longer than
+    :data:`~modesim.language.checks.LEADING_BLOCK_LINES` lines is parsed in two parts:
+    when the first already has :data:`~modesim.language.checks.MAX_ERRORS` errors that
+    the rest cannot take back (:func:`standalone_problems`), those are reported and the
+    rest is not checked. (Parsing and building cost about 0.2 ms a line: a 100,000-line
+    file with an error on every line would take 20 s to list errors nobody reads beyond
+    the first screen.)"""
+    from modesim.language.parser import parse_rest, parse_script
 
-    return build_model(parse_script(text, filename), text, filename)
+    if text.startswith("\ufeff"):
+        text = text[1:]  # a byte order mark (parse_script ignores it too)
+    block = leading_block(text)
+    if block is None:
+        return build_model(parse_script(text, filename), text, filename)
+    head_text, next_line = block
+    try:
+        head = parse_script(head_text, filename)
+    except ModesimError:
+        # Syntax errors in the first part: the parser reports the file's (and stops
+        # after as many).
+        return build_model(parse_script(text, filename), text, filename)
+    found = standalone_problems(head, text[len(head_text) :])
+    if len(found) >= MAX_ERRORS:
+        raise ModesimError((*found[:MAX_ERRORS], _stopped(found, text, next_line)), text)
+    return build_model(parse_rest(head, text), text, filename)
+
+
+def _stopped(found: tuple[Diagnostic, ...], text: str, next_line: int) -> Diagnostic:
+    """The last diagnostic of a file checked up to ``next_line``."""
+    rest = text.count("\n") + (not text.endswith("\n")) - next_line + 1
+    last = next_line - 1
+    return Diagnostic(
+        f"stopped after {MAX_ERRORS} of the {len(found)} errors in the statements of lines "
+        f"1-{last} that stand alone (whose values and checks need no other line): the {rest} "
+        f"line(s) "
+        f"from line {next_line} on were not checked, nor were the statements of lines "
+        f"1-{last} that refer to other elements",
+        None,
+        "fix these first; then the whole file is checked",
+    )
+
+
+def standalone_problems(script: Script, rest: str = "") -> tuple[Diagnostic, ...]:
+    """The problems of the statements of ``script`` that stand alone
+    (:func:`standalone_statements`; ``rest``: the text of the file after ``script``,
+    empty when it is the whole file), sorted by position.
+
+    The rest of the file cannot take these back, so each of them is also a problem of
+    the whole file, and a file with many of them can be refused early."""
+    alone = standalone_statements(script.statements, rest)
+    if not alone:
+        return ()
+    try:
+        build_model(replace(script, statements=alone))
+    except ModesimError as exc:
+        return exc.diagnostics
+    return ()
+
+
+#: The categories of elements whose checks read their own values only (a gauss beam
+#: also reads the wavelength and the medium, a lock the model) or, for spaces, those
+#: and the ports of the components they join.
+_SELF_CHECKED = frozenset({"component", "detector", "variable"})
+#: The second word of each line: the name an element statement declares (and, on a
+#: line inside brackets that does not start a statement, a word that declares nothing,
+#: which only makes the test stricter).
+_DECLARED = re.compile(r"^[ \t]*[A-Za-z_]\w*[ \t]+([A-Za-z_]\w*)", re.MULTILINE)
+_LINK = re.compile(r"\blink\b")
+
+
+def standalone_statements(statements: Sequence[Statement], rest: str = "") -> tuple[Statement, ...]:
+    """The element statements among ``statements`` whose problems do not depend on any
+    other statement of the file (``rest``: the text that follows them): components,
+    detectors, variables or elements of an unknown kind
+
+    * whose arguments name only constants, statements that stand alone, and names
+      declared nowhere (neither among ``statements`` nor by a line of ``rest``; a name
+      with ``__`` may also be a space that a ``link()`` makes): their values and checks
+      then come from these statements alone;
+    * that declare a name first or after a statement that stands alone (the first
+      declaration of a name is the one a duplicate is reported against);
+    * spaces, when no ``link()`` precedes them and the spaces before them that join the
+      same components stand alone (a port is taken by the first space joining it).
+
+    The largest such set: statements are removed until every one left qualifies."""
+    first: dict[str, ElementStmt] = {}
+    linked = _LINK.search(rest) is not None
+    for st in statements:
+        if isinstance(st, ElementStmt):
+            if element_spec(st.kind) is not None:
+                first.setdefault(st.name, st)
+        elif st.name == "link":
+            linked = True
+    later = frozenset(_DECLARED.findall(rest))
+    refs: dict[int, frozenset[str]] = {}
+    before: dict[int, list[int]] = {}  # the earlier spaces joining the same components
+    joined: dict[str, list[int]] = {}
+    link_seen = False
+    for st in statements:
+        if isinstance(st, CommandStmt):
+            link_seen = link_seen or st.name == "link"
+            continue
+        spec = element_spec(st.kind)
+        space = spec is not None and is_space(spec)
+        if spec is not None and (spec.category not in _SELF_CHECKED or (space and link_seen)):
+            continue
+        refs[id(st)] = _roots(st)
+        if space:
+            before[id(st)] = [t for r in refs[id(st)] for t in joined.get(r, ())]
+            for r in refs[id(st)]:
+                joined.setdefault(r, []).append(id(st))
+
+    def qualifies(st: ElementStmt) -> bool:
+        declared = first.get(st.name)
+        if declared is not None and declared is not st and element_spec(st.kind) is not None:
+            if id(declared) not in alone:
+                return False
+        if any(t not in alone for t in before.get(id(st), ())):
+            return False
+        for r in refs[id(st)]:
+            d = first.get(r)
+            if d is not None:
+                if id(d) not in alone:
+                    return False
+            elif r in later or (linked and "__" in r):
+                return False
+        return True
+
+    alone = set(refs)
+    changed = True
+    while changed:
+        changed = False
+        for st in statements:
+            if id(st) in alone and not qualifies(cast(ElementStmt, st)):
+                alone.discard(id(st))
+                changed = True
+    return tuple(st for st in statements if id(st) in alone)
+
+
+def _roots(st: ElementStmt) -> frozenset[str]:
+    """The names a statement's arguments refer to, up to the first '.' (the element of
+    ``M1.p1.o`` or ``M1.R``), constants aside."""
+    return frozenset(
+        e.name.partition(".")[0]
+        for a in st.args
+        for e in walk(a.value)
+        if isinstance(e, Name) and e.name not in CONSTANTS
+    )
 
 
 def _build(script: Script, source: str, filename: str) -> Model:

@@ -44,7 +44,10 @@ from hypothesis import strategies as st
 import modesim
 from modesim.cli import main
 from modesim.errors import ModesimError
+from modesim.language.checks import leading_block
+from modesim.language.parser import parse_script
 from modesim.limits import analysis_points, preflight
+from modesim.model.build import build_model, standalone_problems
 
 ROOT = Path(__file__).resolve().parents[2]
 #: The shipped layouts mutated; the small ones more often (each costs a first point).
@@ -109,12 +112,48 @@ def check_case(text: str, run: bool = True) -> str:
             assert exc.diagnostics, "a ModesimError without a diagnostic"
             exc.format()  # formatting the message must not fail either
             outcome = "refused"
+    check_standalone_problems(text, None if outcome == "refused" else ())
     elapsed = time.monotonic() - start
     assert elapsed < CASE_SECONDS, f"one case took {elapsed:.1f} s"
     COUNTS[outcome] += 1
     if sum(COUNTS.values()) % 200 == 0:
         _write_report()  # a long run's counts so far
     return outcome
+
+
+def check_standalone_problems(text: str, problems: tuple | None) -> None:
+    """The second property: every problem of the statements that stand alone
+    (:func:`modesim.model.build.standalone_problems`, what a long file is refused on
+    early) is a problem of the whole file (``problems``: the whole file's, () when it
+    was accepted, None to build it here)."""
+    try:
+        script = parse_script(text, "fuzz.kat")
+    except ModesimError:
+        return
+    alone = list(standalone_problems(script))
+    # And those of the first half, the second half being text not yet parsed.
+    block = leading_block(script.source, script.source.count("\n") // 2)
+    if block is not None:
+        try:
+            head = parse_script(block[0], "fuzz.kat")
+        except ModesimError:
+            pass
+        else:
+            alone += standalone_problems(head, script.source[len(block[0]) :])
+    if not alone:
+        return
+    if problems is None:
+        try:
+            build_model(script)
+            problems = ()
+        except ModesimError as exc:
+            problems = exc.diagnostics
+    whole = {(d.message, d.pos) for d in problems}
+    extra = [d.format() for d in alone if (d.message, d.pos) not in whole]
+    assert not extra, "problems of standalone statements the whole file does not have:\n" + (
+        "\n".join(extra)
+    )
+    COUNTS["standalone problems checked"] += 1
 
 
 def _require_finite(result) -> None:

@@ -176,8 +176,7 @@ def standalone_statements(statements: Sequence[Statement], rest: str = "") -> tu
             linked = True
     later = frozenset(_DECLARED.findall(rest))
     refs: dict[int, frozenset[str]] = {}
-    before: dict[int, list[int]] = {}  # the earlier spaces joining the same components
-    joined: dict[str, list[int]] = {}
+    spaces: set[int] = set()
     link_seen = False
     for st in statements:
         if isinstance(st, CommandStmt):
@@ -189,16 +188,14 @@ def standalone_statements(statements: Sequence[Statement], rest: str = "") -> tu
             continue
         refs[id(st)] = _roots(st)
         if space:
-            before[id(st)] = [t for r in refs[id(st)] for t in joined.get(r, ())]
-            for r in refs[id(st)]:
-                joined.setdefault(r, []).append(id(st))
+            spaces.add(id(st))
 
-    def qualifies(st: ElementStmt) -> bool:
+    def qualifies(st: ElementStmt, taken: set[str]) -> bool:
         declared = first.get(st.name)
         if declared is not None and declared is not st and element_spec(st.kind) is not None:
             if id(declared) not in alone:
                 return False
-        if any(t not in alone for t in before.get(id(st), ())):
+        if id(st) in spaces and not taken.isdisjoint(refs[id(st)]):
             return False
         for r in refs[id(st)]:
             d = first.get(r)
@@ -213,10 +210,16 @@ def standalone_statements(statements: Sequence[Statement], rest: str = "") -> tu
     changed = True
     while changed:
         changed = False
+        # The components joined so far by spaces that do not stand alone (in file order,
+        # so that one pass settles a chain of spaces on the same component).
+        taken: set[str] = set()
         for st in statements:
-            if id(st) in alone and not qualifies(cast(ElementStmt, st)):
-                alone.discard(id(st))
+            key = id(st)
+            if key in alone and not qualifies(cast(ElementStmt, st), taken):
+                alone.discard(key)
                 changed = True
+            if key in spaces and key not in alone:
+                taken |= refs[key]
     return tuple(st for st in statements if id(st) in alone)
 
 

@@ -26,6 +26,11 @@ The slots and the structural part are kept in ``Model.program``
 (:class:`~modesim.model.program.Program`) so that :meth:`Model.with_overrides
 <modesim.model.core.Model.with_overrides>` re-evaluates only what depends on the
 overridden values and re-assembles the model.
+
+:func:`model_from_text` parses a long layout in two parts and refuses it on the first
+when that already holds :data:`~modesim.language.checks.MAX_ERRORS` problems of
+statements that stand alone (:func:`standalone_statements`: problems no later line can
+take back), so that a file full of errors is reported without being read whole.
 """
 
 from __future__ import annotations

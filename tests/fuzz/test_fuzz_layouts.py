@@ -17,10 +17,10 @@ Cases come from two generators, both driven by hypothesis with a fixed seed
 Each case goes the way of ``modesim check`` (parse, build, :func:`modesim.limits.
 preflight`: the first point solved, its outputs finite) and, when that passes and the
 analysis has few points, of ``modesim run``. The property: only ModesimError escapes,
-each case within :data:`CASE_SECONDS`. A fast subset runs by default; the slow test
-runs ``MODESIM_FUZZ_CASES`` cases per generator (default 300, about a minute; the
-closing runs used 10,000 each); the counts of a run go to the file named by
-``MODESIM_FUZZ_REPORT`` (if set). A subset of the cases
+each case within :data:`CASE_SECONDS` and :data:`CASE_MEMORY`. A fast subset runs by
+default; the slow test runs ``MODESIM_FUZZ_CASES`` cases per generator (default 300,
+about a minute; the closing runs used 10,000 each); the counts of a run go to the file
+named by ``MODESIM_FUZZ_REPORT`` (if set). A subset of the cases
 (``MODESIM_FUZZ_CLI_CASES``, default 3) also goes through the real command line
 (``modesim check`` and, if it passes, ``modesim run`` writing the file: exit 0 or 2, no
 traceback).
@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import json
 import os
+import resource
 import time
 import warnings
 from collections import Counter
@@ -55,6 +56,9 @@ BASES = sorted((ROOT / "configs").glob("*/*.kat"))
 SMALL = [p for p in BASES if p.stat().st_size < 2000]
 #: Seconds one case may take on a busy machine (parse, build, first point, small run).
 CASE_SECONDS = 30.0
+#: How much one case may raise the process's peak resident memory (bytes): a small
+#: layout that passes the 4 GiB preflight estimate must still not need this much.
+CASE_MEMORY = 1024 * 2**20
 #: Points up to which an accepted case is also run in full (check already solves the
 #: first point).
 RUN_POINTS = int(os.environ.get("MODESIM_FUZZ_RUN_POINTS", "5"))
@@ -98,6 +102,7 @@ def check_case(text: str, run: bool = True) -> str:
     and small, run it: 'refused' (a ModesimError), 'checked' or 'ran'. Anything but a
     ModesimError propagates (the failure)."""
     start = time.monotonic()
+    peak = _peak_rss()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
@@ -115,6 +120,8 @@ def check_case(text: str, run: bool = True) -> str:
     check_standalone_problems(text, None if outcome == "refused" else ())
     elapsed = time.monotonic() - start
     assert elapsed < CASE_SECONDS, f"one case took {elapsed:.1f} s"
+    grown = _peak_rss() - peak
+    assert grown < CASE_MEMORY, f"one case raised the peak memory by {grown / 2**20:.0f} MiB"
     COUNTS[outcome] += 1
     if sum(COUNTS.values()) % 200 == 0:
         _write_report()  # a long run's counts so far
@@ -154,6 +161,11 @@ def check_standalone_problems(text: str, problems: tuple | None) -> None:
         "\n".join(extra)
     )
     COUNTS["standalone problems checked"] += 1
+
+
+def _peak_rss() -> int:
+    """The process's peak resident memory so far (bytes; Linux reports KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 
 
 def _require_finite(result) -> None:

@@ -49,6 +49,7 @@ class Space(ComponentType):
         aliases=("s",),
         doc="Free propagation between two ports: the output node of each feeds the input "
         "node of the other.",
+        reads=frozenset({"ports"}),
     )
     geometry_params = ("L", "nr")
 

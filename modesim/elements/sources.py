@@ -48,6 +48,9 @@ GAUSS = ElementSpec(
     "and z; w and Rc; w and S; q. The x/y variants (w0x, zy, ...) set one plane and "
     "take precedence over the plain names. zR = pi w0^2 nr / lambda0 with nr the "
     "index of the space at the node; 1/q = 1/Rc - i lambda0 / (pi nr w^2).",
+    # Its q needs lambda0 (its checks are skipped when lambda() is bad); the medium
+    # scales q and nothing else.
+    reads=frozenset({"wavelength"}),
 )
 
 CAVITY = ElementSpec(

@@ -104,6 +104,12 @@ class ParamSpec:
         return self.type in ("real", "complex", "int", "real_or_pair")
 
 
+#: What an element's checks may read beyond its own arguments (:attr:`ElementSpec.reads`).
+_READS = frozenset({"ports", "wavelength", "model"})
+#: The default of :attr:`ElementSpec.reads`, replaced by the category's at declaration.
+_BY_CATEGORY: frozenset[str] = frozenset({"(by category)"})
+
+
 @dataclass(frozen=True)
 class ElementSpec:
     """An element (``KIND NAME args...``) or a command (``name(args...)``).
@@ -114,7 +120,11 @@ class ElementSpec:
     positional arguments (``link`` items, ``gouy`` spaces). ``ports`` of
     components, as in FINESSE 3. ``derived`` names values the builder adds to
     ``params`` (e.g. a mirror's Rcx and Rcy). ``singular`` commands may appear
-    once (a second one is an error).
+    once (a second one is an error). ``reads`` says what the element's checks read
+    beyond its own arguments and the elements these name: 'ports' (which space took a
+    port first: a space), 'wavelength' (lambda0: a gauss beam) or 'model' (anything
+    else); by default nothing for components, detectors and variables, 'model' for the
+    other categories.
     """
 
     name: str
@@ -126,6 +136,7 @@ class ElementSpec:
     varargs: ParamSpec | None = None
     derived: tuple[str, ...] = ()
     singular: bool = False
+    reads: frozenset[str] = field(default_factory=lambda: _BY_CATEGORY)
     _by_key: dict[str, ParamSpec] = field(
         default_factory=dict, init=False, repr=False, compare=False
     )
@@ -141,6 +152,11 @@ class ElementSpec:
             "command",
         ):
             raise ValueError(f"unknown category {self.category!r} for {self.name!r}")
+        if self.reads is _BY_CATEGORY:
+            own = self.category in ("component", "detector", "variable")
+            object.__setattr__(self, "reads", frozenset() if own else frozenset({"model"}))
+        elif not self.reads <= _READS:
+            raise ValueError(f"{self.name!r} reads {sorted(self.reads - _READS)}: unknown")
         keys: dict[str, ParamSpec] = {}
         for p in self.params:
             for key in (p.name, *p.aliases):

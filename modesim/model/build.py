@@ -54,7 +54,7 @@ from modesim.model.expressions import CONSTANTS
 from modesim.model.program import Program, apply_overrides, evaluate_slots
 from modesim.model.slots import make_slots
 from modesim.model.structure import resolve_structure
-from modesim.model.topology import connect, is_space
+from modesim.model.topology import connect
 from modesim.model.values import coerce_value
 from modesim.registry import element_spec
 
@@ -145,21 +145,21 @@ def standalone_problems(script: Script, rest: str = "") -> tuple[Diagnostic, ...
     return ()
 
 
-#: The categories of elements whose checks read their own values only (a gauss beam
-#: also reads the wavelength and the medium, a lock the model) or, for spaces, those
-#: and the ports of the components they join.
-_SELF_CHECKED = frozenset({"component", "detector", "variable"})
 #: The second word of each line: the name an element statement declares (and, on a
 #: line inside brackets that does not start a statement, a word that declares nothing,
 #: which only makes the test stricter).
 _DECLARED = re.compile(r"^[ \t]*[A-Za-z_]\w*[ \t]+([A-Za-z_]\w*)", re.MULTILINE)
 _LINK = re.compile(r"\blink\b")
+_LAMBDA = re.compile(r"\blambda\b")
 
 
 def standalone_statements(statements: Sequence[Statement], rest: str = "") -> tuple[Statement, ...]:
     """The element statements among ``statements`` whose problems do not depend on any
-    other statement of the file (``rest``: the text that follows them): components,
-    detectors, variables or elements of an unknown kind
+    other statement of the file (``rest``: the text that follows them), by what their
+    checks read (:attr:`~modesim.elements.spec.ElementSpec.reads`): elements that read
+    nothing else (components, detectors, variables, and unknown kinds), spaces (which
+    read the ports: a port is taken by the first space joining it) and gauss beams
+    (which read the wavelength)
 
     * whose arguments name only constants, statements that stand alone, and names
       declared nowhere (neither among ``statements`` nor by a line of ``rest``; a name
@@ -167,18 +167,22 @@ def standalone_statements(statements: Sequence[Statement], rest: str = "") -> tu
       then come from these statements alone;
     * that declare a name first or after a statement that stands alone (the first
       declaration of a name is the one a duplicate is reported against);
-    * spaces, when no ``link()`` precedes them and the spaces before them that join the
-      same components stand alone (a port is taken by the first space joining it).
+    * for spaces: when no ``link()`` precedes them and the spaces before them that join
+      the same components stand alone; for gauss beams: when no ``lambda()`` is in the
+      file.
 
     The largest such set: statements are removed until every one left qualifies."""
     first: dict[str, ElementStmt] = {}
     linked = _LINK.search(rest) is not None
+    wavelength = _LAMBDA.search(rest) is None
     for st in statements:
         if isinstance(st, ElementStmt):
             if element_spec(st.kind) is not None:
                 first.setdefault(st.name, st)
         elif st.name == "link":
             linked = True
+        elif st.name == "lambda":
+            wavelength = False
     later = frozenset(_DECLARED.findall(rest))
     refs: dict[int, frozenset[str]] = {}
     spaces: set[int] = set()
@@ -188,11 +192,15 @@ def standalone_statements(statements: Sequence[Statement], rest: str = "") -> tu
             link_seen = link_seen or st.name == "link"
             continue
         spec = element_spec(st.kind)
-        space = spec is not None and is_space(spec)
-        if spec is not None and (spec.category not in _SELF_CHECKED or (space and link_seen)):
+        reads = spec.reads if spec is not None else frozenset()
+        if (
+            "model" in reads
+            or ("ports" in reads and link_seen)
+            or ("wavelength" in reads and not wavelength)
+        ):
             continue
         refs[id(st)] = _roots(st)
-        if space:
+        if "ports" in reads:
             spaces.add(id(st))
 
     def qualifies(st: ElementStmt, taken: set[str]) -> bool:

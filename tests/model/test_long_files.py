@@ -68,6 +68,7 @@ def test_a_file_full_of_value_errors_is_refused_on_its_first_lines_without_readi
         ("var v{i} 1/0", "division by zero"),
         ("m M{i} R=x T=0", "unknown name 'x'"),
         ("m M{i} R=M{i}x.R", "unknown element 'M"),
+        ("gauss g{i} L0.p1.o w0=-1 z=0", "'w0' = -1 m must be > 0"),
         ("s S{i} M.p1 N{i}.p1", "unknown component 'N"),
         ("pd P{i} Q{i}.p1.o", "no component 'Q"),
     ],
@@ -107,19 +108,22 @@ def test_errors_the_rest_takes_back_do_not_stop_the_check():
     [
         # A name declared first by a statement that does not stand alone: the duplicate
         # is reported against it, not the missing parameters of the second.
-        ("laser L0 P=1\ngauss x L0.p1.o w0=1m z=0\nad x\n", ["L0"]),
+        ("laser L0 P=1\ncav x L0.p1.o\nad x\n", ["L0"]),
         ("laser L0 P=1\npd x L0.p1.o\nad x\n", ["L0", "x", "x"]),
         ("var x 1\nad x\nm M R=x T=0\n", ["x", "x", "M"]),
         # References: to statements that stand alone, to names declared nowhere, to
         # statements that do not stand alone (or a cycle of them).
         ("var a b\nvar b 2*c\nvar c 1\nm M R=a T=q\n", ["a", "b", "c", "M"]),
-        ("var a b\nvar b a\ngauss g L0.p1.o w0=1m z=0\nm M R=g.w0\npd P M.p1.o\n", ["a", "b"]),
+        ("var a b\nvar b a\ncav g L0.p1.o\nm M R=g.L\npd P M.p1.o\n", ["a", "b"]),
+        # A gauss beam reads the wavelength: it stands alone while no lambda() is set.
+        ("laser L0 P=1\ngauss g L0.p1.o w0=-1 z=0\n", ["L0", "g"]),
+        ("laser L0 P=1\ngauss g L0.p1.o w0=-1 z=0\nlambda(1u)\n", ["L0"]),
         # Spaces: after a link(), or after a space joining the same component that does
         # not stand alone, the ports they take depend on more than their own line.
         ("laser L0 P=1\ns S L0.p1 M.p1 L=-1\nm M R=2\ns S2 M.p1 X.p1\n", ["L0", "S", "M", "S2"]),
         ("laser L0 P=1\nlink(L0, M)\ns S M.p1 L0.p1\nm M\n", ["L0", "M"]),
         (
-            "m M\ns S1 M.p1 G.p1\ns S2 M.p1 L0.p1\nlaser L0\ngauss G L0.p1.o w0=1m z=0\n",
+            "m M\ns S1 M.p1 G.p1\ns S2 M.p1 L0.p1\nlaser L0\ncav G L0.p1.o\n",
             ["M", "L0"],
         ),
         # link() names the spaces it makes (A_p1__B_p2): a name declared nowhere with

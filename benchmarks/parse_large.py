@@ -41,7 +41,7 @@ def main() -> None:
     args = ap.parse_args()
 
     from modesim.language.parser import _lark, parse_script
-    from modesim.model.build import build_model
+    from modesim.model.build import build_model, model_from_text
 
     text = make_layout(args.lines)
     t0 = time.process_time()
@@ -59,6 +59,13 @@ def main() -> None:
         t2 = time.process_time()
         best_parse = min(best_parse, t1 - t0)
         best_build = min(best_build, t2 - t1)
+    # The way files are read (modesim.load, the CLI): a layout longer than 1,000 lines
+    # in two parts, its first block checked for problems that stand alone.
+    best_text = float("inf")
+    for _ in range(args.repeat):
+        t0 = time.process_time()
+        model_from_text(text, "bench.kat")
+        best_text = min(best_text, time.process_time() - t0)
     t0 = time.process_time()
     model.with_overrides({"L0": 0.6})
     t_override = time.process_time() - t0
@@ -72,6 +79,7 @@ def main() -> None:
     print(f"  parse:                          {best_parse * 1e3:8.1f} ms")
     print(f"  build:                          {best_build * 1e3:8.1f} ms")
     print(f"  parse + build:                  {(best_parse + best_build) * 1e3:8.1f} ms")
+    print(f"  model_from_text (two parts):    {best_text * 1e3:8.1f} ms")
     print(f"  one override (L0, all spaces):  {t_override * 1e3:8.1f} ms")
 
     # Baseline: FINESSE 3 parsing and building the same kind of layout, when importable.

@@ -43,7 +43,7 @@ from typing import cast
 
 from modesim.errors import Diagnostic, ModesimError
 from modesim.language._gc import gc_paused
-from modesim.language.checks import MAX_ERRORS, leading_block
+from modesim.language.checks import LEADING_BLOCK_LINES, MAX_ERRORS, leading_block
 from modesim.language.syntax import CommandStmt, ElementStmt, Name, Script, Statement, walk
 from modesim.model.assemble import Entry, Structure, assemble, assembly_problems
 from modesim.model.binding import declare
@@ -107,10 +107,32 @@ def model_from_text(text: str, filename: str = "<string>") -> Model:
         # Syntax errors in the first part: the parser reports the file's (and stops
         # after as many).
         return build_model(parse_script(text, filename), text, filename)
-    found = standalone_problems(head, text[len(head_text) :])
+    found = _leading_problems(head, text[len(head_text) :])
     if len(found) >= MAX_ERRORS:
         raise ModesimError((*found[:MAX_ERRORS], _stopped(found, text, next_line)), text)
     return build_model(parse_rest(head, text), text, filename)
+
+
+#: The part of the leading block checked first (:func:`_leading_problems`).
+_SAMPLE = 8
+
+
+def _leading_problems(head: Script, rest: str) -> tuple[Diagnostic, ...]:
+    """:func:`standalone_problems` of ``head`` when its first eighth already has enough
+    of them to reach :data:`~modesim.language.checks.MAX_ERRORS` over the whole
+    block at the same rate, else none: a valid layout then pays the build of an eighth
+    of its first block (about 20 ms), not of all of it (a fifth of a 5,000-line
+    layout's build)."""
+    sample = leading_block(head.source, LEADING_BLOCK_LINES // _SAMPLE)
+    if sample is not None:
+        text, next_line = sample
+        part = tuple(st for st in head.statements if st.pos.line < next_line)
+        found = standalone_problems(
+            replace(head, statements=part, source=text), head.source[len(text) :] + rest
+        )
+        if len(found) * _SAMPLE < MAX_ERRORS:
+            return ()
+    return standalone_problems(head, rest)
 
 
 def _stopped(found: tuple[Diagnostic, ...], text: str, next_line: int) -> Diagnostic:

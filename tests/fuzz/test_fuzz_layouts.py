@@ -46,7 +46,7 @@ import modesim
 from modesim.cli import main
 from modesim.errors import ModesimError
 from modesim.language.checks import leading_block
-from modesim.language.parser import parse_script
+from modesim.language.parser import parse_rest, parse_script
 from modesim.limits import analysis_points, preflight
 from modesim.model.build import build_model, standalone_problems
 
@@ -118,6 +118,7 @@ def check_case(text: str, run: bool = True) -> str:
             exc.format()  # formatting the message must not fail either
             outcome = "refused"
     check_standalone_problems(text, None if outcome == "refused" else ())
+    check_two_part_parse(text)
     elapsed = time.monotonic() - start
     assert elapsed < CASE_SECONDS, f"one case took {elapsed:.1f} s"
     grown = _peak_rss() - peak
@@ -161,6 +162,29 @@ def check_standalone_problems(text: str, problems: tuple | None) -> None:
         "\n".join(extra)
     )
     COUNTS["standalone problems checked"] += 1
+
+
+def check_two_part_parse(text: str) -> None:
+    """The third property: parsed in two parts, as a long file is (its first half, then
+    :func:`modesim.language.parser.parse_rest`), ``text`` gives the syntax tree, or the
+    errors, that parsing it whole gives."""
+    source = text[1:] if text.startswith("\ufeff") else text
+    block = leading_block(source, source.count("\n") // 2)
+    if block is None:
+        return
+    try:
+        head = parse_script(block[0], "fuzz.kat")
+    except ModesimError:
+        return  # model_from_text parses such a file whole
+    try:
+        whole = parse_script(source, "fuzz.kat")
+    except ModesimError as exc:
+        with pytest.raises(ModesimError) as info:
+            parse_rest(head, source)
+        assert info.value.diagnostics == exc.diagnostics
+    else:
+        assert parse_rest(head, source) == whole
+    COUNTS["two-part parses compared"] += 1
 
 
 def _peak_rss() -> int:

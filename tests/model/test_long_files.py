@@ -14,13 +14,9 @@ from hypothesis import strategies as st
 from modesim.errors import ModesimError
 from modesim.language.checks import LEADING_BLOCK_LINES, MAX_ERRORS, leading_block
 from modesim.language.parser import parse_rest, parse_script
-from modesim.model.build import (
-    build_model,
-    model_from_text,
-    standalone_problems,
-    standalone_statements,
-)
+from modesim.model.build import build_model, model_from_text, standalone_problems
 from modesim.model.diagnostics import SUGGESTION_LIMIT
+from modesim.model.standalone import standalone_statements
 
 ROOT = Path(__file__).resolve().parents[2]
 LAYOUTS = sorted((ROOT / "configs").glob("*/*.kat"))

@@ -1,0 +1,122 @@
+"""Which statements of a layout stand alone: those whose problems no other line can
+change, because their values and checks need no other line. A long layout full of such
+problems is refused on its first lines (:func:`modesim.model.build.model_from_text`).
+
+The test reads the element declarations (:attr:`ElementSpec.reads
+<modesim.elements.spec.ElementSpec.reads>`: what a kind's checks read beyond its own
+arguments) and the syntax tree, and the text of the rest of the file only for the names
+its lines declare.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from typing import cast
+
+from modesim.language.syntax import CommandStmt, ElementStmt, Name, Statement, walk
+from modesim.model.expressions import CONSTANTS
+from modesim.registry import element_spec
+
+__all__ = ["standalone_statements"]
+
+#: The second word of each line: the name an element statement declares (and, on a
+#: line inside brackets that does not start a statement, a word that declares nothing,
+#: which only makes the test stricter).
+_DECLARED = re.compile(r"^[ \t]*[A-Za-z_]\w*[ \t]+([A-Za-z_]\w*)", re.MULTILINE)
+_LINK = re.compile(r"\blink\b")
+_LAMBDA = re.compile(r"\blambda\b")
+
+
+def standalone_statements(statements: Sequence[Statement], rest: str = "") -> tuple[Statement, ...]:
+    """The element statements among ``statements`` whose problems do not depend on any
+    other statement of the file (``rest``: the text that follows them), by what their
+    checks read (:attr:`~modesim.elements.spec.ElementSpec.reads`): elements that read
+    nothing else (components, detectors, variables, and unknown kinds), spaces (which
+    read the ports: a port is taken by the first space joining it) and gauss beams
+    (which read the wavelength)
+
+    * whose arguments name only constants, statements that stand alone, and names
+      declared nowhere (neither among ``statements`` nor by a line of ``rest``; a name
+      with ``__`` may also be a space that a ``link()`` makes): their values and checks
+      then come from these statements alone;
+    * that declare a name first or after a statement that stands alone (the first
+      declaration of a name is the one a duplicate is reported against);
+    * for spaces: when no ``link()`` precedes them and the spaces before them that join
+      the same components stand alone; for gauss beams: when no ``lambda()`` is in the
+      file.
+
+    The largest such set: statements are removed until every one left qualifies."""
+    first: dict[str, ElementStmt] = {}
+    linked = _LINK.search(rest) is not None
+    wavelength = _LAMBDA.search(rest) is None
+    for st in statements:
+        if isinstance(st, ElementStmt):
+            if element_spec(st.kind) is not None:
+                first.setdefault(st.name, st)
+        elif st.name == "link":
+            linked = True
+        elif st.name == "lambda":
+            wavelength = False
+    later = frozenset(_DECLARED.findall(rest))
+    refs: dict[int, frozenset[str]] = {}
+    spaces: set[int] = set()
+    link_seen = False
+    for st in statements:
+        if isinstance(st, CommandStmt):
+            link_seen = link_seen or st.name == "link"
+            continue
+        spec = element_spec(st.kind)
+        reads = spec.reads if spec is not None else frozenset()
+        if (
+            "model" in reads
+            or ("ports" in reads and link_seen)
+            or ("wavelength" in reads and not wavelength)
+        ):
+            continue
+        refs[id(st)] = _roots(st)
+        if "ports" in reads:
+            spaces.add(id(st))
+
+    def qualifies(st: ElementStmt, taken: set[str]) -> bool:
+        declared = first.get(st.name)
+        if declared is not None and declared is not st and element_spec(st.kind) is not None:
+            if id(declared) not in alone:
+                return False
+        if id(st) in spaces and not taken.isdisjoint(refs[id(st)]):
+            return False
+        for r in refs[id(st)]:
+            d = first.get(r)
+            if d is not None:
+                if id(d) not in alone:
+                    return False
+            elif r in later or (linked and "__" in r):
+                return False
+        return True
+
+    alone = set(refs)
+    changed = True
+    while changed:
+        changed = False
+        # The components joined so far by spaces that do not stand alone (in file order,
+        # so that one pass settles a chain of spaces on the same component).
+        taken: set[str] = set()
+        for st in statements:
+            key = id(st)
+            if key in alone and not qualifies(cast(ElementStmt, st), taken):
+                alone.discard(key)
+                changed = True
+            if key in spaces and key not in alone:
+                taken |= refs[key]
+    return tuple(st for st in statements if id(st) in alone)
+
+
+def _roots(st: ElementStmt) -> frozenset[str]:
+    """The names a statement's arguments refer to, up to the first '.' (the element of
+    ``M1.p1.o`` or ``M1.R``), constants aside."""
+    return frozenset(
+        e.name.partition(".")[0]
+        for a in st.args
+        for e in walk(a.value)
+        if isinstance(e, Name) and e.name not in CONSTANTS
+    )

@@ -7,8 +7,8 @@ file (1,000 lines) beside modesim on that file.
 One file per kind of error: a value out of range, a syntax error, an unknown element,
 a duplicate name, an unknown parameter, a reference to a name declared nowhere, a
 space joining a component declared nowhere (every space also takes a port already
-taken), a detector at a node of a component declared nowhere, and gauss beams with a
-negative waist.
+taken), a detector at a node of a component declared nowhere, gauss beams with a
+negative waist, and an unknown command.
 Wall-clock times of a fresh ``modesim check`` process, the median of K runs, with one
 BLAS thread.
 """
@@ -34,6 +34,7 @@ KINDS = {
     "space to no component": "s S{i} M.p1 N{i}.p1",
     "node of no component": "pd P{i} Q{i}.p1.o",
     "gauss beam, w0 < 0": "gauss g{i} L0.p1.o w0=-1 z=0",
+    "unknown command": "foo({i})",
 }
 
 ENV = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}

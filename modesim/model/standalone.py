@@ -16,7 +16,7 @@ from typing import cast
 
 from modesim.language.syntax import CommandStmt, ElementStmt, Name, Statement, walk
 from modesim.model.expressions import CONSTANTS
-from modesim.registry import element_spec
+from modesim.registry import command_spec, element_spec
 
 __all__ = ["standalone_statements"]
 
@@ -29,12 +29,13 @@ _LAMBDA = re.compile(r"\blambda\b")
 
 
 def standalone_statements(statements: Sequence[Statement], rest: str = "") -> tuple[Statement, ...]:
-    """The element statements among ``statements`` whose problems do not depend on any
-    other statement of the file (``rest``: the text that follows them), by what their
-    checks read (:attr:`~modesim.elements.spec.ElementSpec.reads`): elements that read
-    nothing else (components, detectors, variables, and unknown kinds), spaces (which
-    read the ports: a port is taken by the first space joining it) and gauss beams
-    (which read the wavelength)
+    """The statements among ``statements`` whose problems do not depend on any other
+    statement of the file (``rest``: the text that follows them): commands of no known
+    name (refused whatever their arguments), and elements, by what their checks read
+    (:attr:`~modesim.elements.spec.ElementSpec.reads`): elements that read nothing else
+    (components, detectors, variables, and unknown kinds), spaces (which read the
+    ports: a port is taken by the first space joining it) and gauss beams (which read
+    the wavelength)
 
     * whose arguments name only constants, statements that stand alone, and names
       declared nowhere (neither among ``statements`` nor by a line of ``rest``; a name
@@ -61,10 +62,13 @@ def standalone_statements(statements: Sequence[Statement], rest: str = "") -> tu
     later = frozenset(_DECLARED.findall(rest))
     refs: dict[int, frozenset[str]] = {}
     spaces: set[int] = set()
+    unknown: set[int] = set()  # commands of no known name: refused whatever the rest
     link_seen = False
     for st in statements:
         if isinstance(st, CommandStmt):
             link_seen = link_seen or st.name == "link"
+            if command_spec(st.name) is None:
+                unknown.add(id(st))
             continue
         spec = element_spec(st.kind)
         reads = spec.reads if spec is not None else frozenset()
@@ -79,6 +83,8 @@ def standalone_statements(statements: Sequence[Statement], rest: str = "") -> tu
             spaces.add(id(st))
 
     def qualifies(st: ElementStmt, taken: set[str]) -> bool:
+        if id(st) in unknown:
+            return True
         declared = first.get(st.name)
         if declared is not None and declared is not st and element_spec(st.kind) is not None:
             if id(declared) not in alone:
@@ -94,7 +100,7 @@ def standalone_statements(statements: Sequence[Statement], rest: str = "") -> tu
                 return False
         return True
 
-    alone = set(refs)
+    alone = set(refs) | unknown
     changed = True
     while changed:
         changed = False

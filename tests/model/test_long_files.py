@@ -65,6 +65,8 @@ def test_a_file_full_of_value_errors_is_refused_on_its_first_lines_without_readi
         ("m M{i} R=x T=0", "unknown name 'x'"),
         ("m M{i} R=M{i}x.R", "unknown element 'M"),
         ("gauss g{i} L0.p1.o w0=-1 z=0", "'w0' = -1 m must be > 0"),
+        ("foo({i}, x)", "unknown command 'foo'"),
+        ("m(M{i})", "'m' is an element, not a command"),
         ("s S{i} M.p1 N{i}.p1", "unknown component 'N"),
         ("pd P{i} Q{i}.p1.o", "no component 'Q"),
     ],
@@ -252,6 +254,8 @@ _TEMPLATES = [
     "lambda({v})",
     "xaxis({m}.R, lin, 0, 1, 3)",
     "foo {n} 1",
+    "hello({n}, {v})",
+    "laser({m})",
 ]
 
 

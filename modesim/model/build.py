@@ -49,7 +49,7 @@ from modesim.model.core import Model
 from modesim.model.diagnostics import Report, sorted_diagnostics
 from modesim.model.program import Program, apply_overrides, evaluate_slots
 from modesim.model.slots import make_slots
-from modesim.model.standalone import standalone_statements
+from modesim.model.standalone import Following, standalone_statements
 from modesim.model.structure import resolve_structure
 from modesim.model.topology import connect
 from modesim.model.values import coerce_value
@@ -118,16 +118,18 @@ def _leading_problems(head: Script, rest: str) -> tuple[Diagnostic, ...]:
     block at the same rate, else none: a valid layout then pays the build of an eighth
     of its first block (about 20 ms), not of all of it (a fifth of a 5,000-line
     layout's build)."""
+    after = Following.of(rest)
     sample = leading_block(head.source, LEADING_BLOCK_LINES // _SAMPLE)
     if sample is not None:
         text, next_line = sample
         part = tuple(st for st in head.statements if st.pos.line < next_line)
         found = standalone_problems(
-            replace(head, statements=part, source=text), head.source[len(text) :] + rest
+            replace(head, statements=part, source=text),
+            Following.of(head.source[len(text) :]) | after,
         )
         if len(found) * _SAMPLE < MAX_ERRORS:
             return ()
-    return standalone_problems(head, rest)
+    return standalone_problems(head, after)
 
 
 def _stopped(found: tuple[Diagnostic, ...], text: str, next_line: int) -> Diagnostic:
@@ -145,10 +147,11 @@ def _stopped(found: tuple[Diagnostic, ...], text: str, next_line: int) -> Diagno
     )
 
 
-def standalone_problems(script: Script, rest: str = "") -> tuple[Diagnostic, ...]:
+def standalone_problems(script: Script, rest: str | Following = "") -> tuple[Diagnostic, ...]:
     """The problems of the statements of ``script`` that stand alone
     (:func:`~modesim.model.standalone.standalone_statements`; ``rest``: the text after
-    ``script``, empty when it is the whole file), sorted by position.
+    ``script``, empty when it is the whole file, or what it does to them), sorted by
+    position.
 
     The rest of the file cannot take these back, so each of them is also a problem of
     the whole file, and a file with many of them can be refused early."""

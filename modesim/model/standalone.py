@@ -12,25 +12,56 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import cast
 
 from modesim.language.syntax import CommandStmt, ElementStmt, Name, Statement, walk
 from modesim.model.expressions import CONSTANTS
 from modesim.registry import command_spec, element_spec
 
-__all__ = ["standalone_statements"]
+__all__ = ["Following", "standalone_statements"]
 
 #: The second word of each line: the name an element statement declares (and, on a
 #: line inside brackets that does not start a statement, a word that declares nothing,
 #: which only makes the test stricter).
 _DECLARED = re.compile(r"^[ \t]*[A-Za-z_]\w*[ \t]+([A-Za-z_]\w*)", re.MULTILINE)
-_LINK = re.compile(r"\blink\b")
-_LAMBDA = re.compile(r"\blambda\b")
 
 
-def standalone_statements(statements: Sequence[Statement], rest: str = "") -> tuple[Statement, ...]:
+@dataclass(frozen=True)
+class Following:
+    """What the text after some statements can do to them: the names its lines declare
+    (``declared``), whether it has a ``link()`` (which names the spaces it makes) and a
+    ``lambda()`` (which sets the wavelength). Made once per file: the scans cost about
+    0.1 s on 100,000 lines."""
+
+    declared: frozenset[str] = frozenset()
+    link: bool = False
+    wavelength: bool = False
+
+    @classmethod
+    def of(cls, text: str) -> Following:
+        return cls(frozenset(_DECLARED.findall(text)), _has(text, "link"), _has(text, "lambda"))
+
+    def __or__(self, other: Following) -> Following:
+        return Following(
+            self.declared | other.declared,
+            self.link or other.link,
+            self.wavelength or other.wavelength,
+        )
+
+
+def _has(text: str, word: str) -> bool:
+    """Whether ``word`` stands in ``text`` as a word (the substring test first: a word
+    boundary search of a long text is several times slower)."""
+    return word in text and re.search(rf"\b{word}\b", text) is not None
+
+
+def standalone_statements(
+    statements: Sequence[Statement], rest: str | Following = ""
+) -> tuple[Statement, ...]:
     """The statements among ``statements`` whose problems do not depend on any other
-    statement of the file (``rest``: the text that follows them): commands of no known
+    statement of the file (``rest``: the text that follows them, or what it does to
+    them, :class:`Following`): commands of no known
     name (refused whatever their arguments), and elements, by what their checks read
     (:attr:`~modesim.elements.spec.ElementSpec.reads`): elements that read nothing else
     (components, detectors, variables, and unknown kinds), spaces (which read the
@@ -48,9 +79,10 @@ def standalone_statements(statements: Sequence[Statement], rest: str = "") -> tu
       file.
 
     The largest such set: statements are removed until every one left qualifies."""
+    after = rest if isinstance(rest, Following) else Following.of(rest)
     first: dict[str, ElementStmt] = {}
-    linked = _LINK.search(rest) is not None
-    wavelength = _LAMBDA.search(rest) is None
+    linked = after.link
+    wavelength = not after.wavelength
     for st in statements:
         if isinstance(st, ElementStmt):
             if element_spec(st.kind) is not None:
@@ -59,7 +91,7 @@ def standalone_statements(statements: Sequence[Statement], rest: str = "") -> tu
             linked = True
         elif st.name == "lambda":
             wavelength = False
-    later = frozenset(_DECLARED.findall(rest))
+    later = after.declared
     refs: dict[int, frozenset[str]] = {}
     spaces: set[int] = set()
     unknown: set[int] = set()  # commands of no known name: refused whatever the rest

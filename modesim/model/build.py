@@ -138,10 +138,9 @@ def _stopped(found: tuple[Diagnostic, ...], text: str, next_line: int) -> Diagno
     last = next_line - 1
     return Diagnostic(
         f"stopped after {MAX_ERRORS} of the {len(found)} errors in the statements of lines "
-        f"1-{last} that stand alone (whose values and checks need no other line): the {rest} "
-        f"line(s) "
-        f"from line {next_line} on were not checked, nor were the statements of lines "
-        f"1-{last} that refer to other elements",
+        f"1-{last} that stand alone (whose values and checks need no other line): the "
+        f"{rest} line(s) from line {next_line} on were not checked, nor were the "
+        f"statements of lines 1-{last} that refer to other elements",
         None,
         "fix these first; then the whole file is checked",
     )

@@ -13,7 +13,6 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import cast
 
 from modesim.language.syntax import CommandStmt, ElementStmt, Name, Statement, walk
 from modesim.model.expressions import CONSTANTS
@@ -61,8 +60,8 @@ def standalone_statements(
 ) -> tuple[Statement, ...]:
     """The statements among ``statements`` whose problems do not depend on any other
     statement of the file (``rest``: the text that follows them, or what it does to
-    them, :class:`Following`): commands of no known
-    name (refused whatever their arguments), and elements, by what their checks read
+    them, :class:`Following`): commands of no known name (refused whatever their
+    arguments), and elements, by what their checks read
     (:attr:`~modesim.elements.spec.ElementSpec.reads`): elements that read nothing else
     (components, detectors, variables, and unknown kinds), spaces (which read the
     ports: a port is taken by the first space joining it) and gauss beams (which read
@@ -82,7 +81,7 @@ def standalone_statements(
     after = rest if isinstance(rest, Following) else Following.of(rest)
     first: dict[str, ElementStmt] = {}
     linked = after.link
-    wavelength = not after.wavelength
+    wavelength_set = after.wavelength
     for st in statements:
         if isinstance(st, ElementStmt):
             if element_spec(st.kind) is not None:
@@ -90,7 +89,7 @@ def standalone_statements(
         elif st.name == "link":
             linked = True
         elif st.name == "lambda":
-            wavelength = False
+            wavelength_set = True
     later = after.declared
     refs: dict[int, frozenset[str]] = {}
     spaces: set[int] = set()
@@ -107,16 +106,16 @@ def standalone_statements(
         if (
             "model" in reads
             or ("ports" in reads and link_seen)
-            or ("wavelength" in reads and not wavelength)
+            or ("wavelength" in reads and wavelength_set)
         ):
             continue
         refs[id(st)] = _roots(st)
         if "ports" in reads:
             spaces.add(id(st))
 
-    def qualifies(st: ElementStmt, taken: set[str]) -> bool:
-        if id(st) in unknown:
-            return True
+    def qualifies(st: Statement, taken: set[str]) -> bool:
+        if not isinstance(st, ElementStmt):
+            return True  # a command of no known name (the only ones in ``alone``)
         declared = first.get(st.name)
         if declared is not None and declared is not st and element_spec(st.kind) is not None:
             if id(declared) not in alone:
@@ -141,7 +140,7 @@ def standalone_statements(
         taken: set[str] = set()
         for st in statements:
             key = id(st)
-            if key in alone and not qualifies(cast(ElementStmt, st), taken):
+            if key in alone and not qualifies(st, taken):
                 alone.discard(key)
                 changed = True
             if key in spaces and key not in alone:
